@@ -1,0 +1,572 @@
+"""Exact free-floating kinematics and dynamics of a planar space robot, through Pinocchio.
+
+A :class:`Robot` holds the ``pin.Model`` (``robot.model``) and what ffdock needs
+to know about it (which frames are the arm tips, which velocity indices belong
+to the free root and to each arm). It holds no ``pin.Data``: every function
+takes one, so that each simulation owns its own and nothing is shared.
+
+Coordinates
+-----------
+Three sets of coordinates appear, and every function says which it takes:
+
+``q`` (``model.nq``)
+    Pinocchio's configuration. For the planar root: ``(x, y, cos phi, sin phi)``
+    followed by the joint angles in Pinocchio's joint order (``robot.joint_names``).
+``qm`` (``model.nv``), the *paper's coordinates*
+    Minimal coordinates: the base centre of mass ``(X_CM, Y_CM)`` and angle
+    ``phi`` in the world frame, then the joint angles (same order). This is the
+    configuration that the integrator carries.
+``v`` (``model.nv``)
+    Pinocchio's velocity. For the planar root the first three entries are the
+    base's linear and angular velocity **in the base frame**.
+``xi`` (``model.nv``), the *paper's generalised velocity*
+    ``(X_CM dot, Y_CM dot, phi dot, theta dot...)`` with the base velocity in the
+    world frame: ``xi = d(qm)/dt``. The two are related by ``v = T(phi) xi``,
+    :func:`velocity_map`.
+
+All positions are in metres, angles in radians, forces in newtons, in the
+world (inertial) frame ``{A}`` of the paper unless stated.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InputError, ModelError, check_finite_array
+
+__all__ = [
+    "Robot",
+    "center_of_mass",
+    "configuration",
+    "configuration_rate",
+    "data_path",
+    "forward_dynamics",
+    "generalized_jacobian",
+    "load_robot",
+    "mass_matrix",
+    "minimal_coordinates",
+    "momentum",
+    "nonlinear_effects",
+    "q_from_paper",
+    "tip_jacobian",
+    "tip_jacobian_time_derivative",
+    "tip_position",
+    "tip_velocity",
+    "v_from_world",
+    "velocity_map",
+    "world_from_v",
+]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+#: Root joint types ffdock understands, by Pinocchio's short name: task dimension.
+_ROOTS = {"planar": ("JointModelPlanar", 2), "prismatic": ("JointModelPX", 1)}
+
+
+def data_path(kind: str, name: str) -> Path:
+    """Path of a file shipped with ffdock (``kind`` is ``"urdf"`` or ``"scenarios"``).
+
+    Looks inside the installed package first, then in the source tree (for an
+    editable install or a checkout on ``PYTHONPATH``).
+    """
+    packaged = Path(str(resources.files("ffdock"))) / kind / name
+    if packaged.exists():
+        return packaged
+    return Path(__file__).resolve().parents[2] / kind / name
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class Robot:
+    """A planar free-floating robot: the Pinocchio model and its arm bookkeeping.
+
+    Build one with :func:`load_robot`. Use ``robot.model`` for raw Pinocchio
+    calls and ``robot.model.createData()`` (or :meth:`data`) for a workspace.
+
+    Attributes
+    ----------
+    model : pinocchio.Model
+        The kinematic tree; joint 1 is the free root.
+    source : str
+        The URDF it was read from.
+    root : str
+        ``"planar"`` (x, y, phi) or ``"prismatic"`` (x only, the one-DOF model).
+    tips : tuple of str
+        Names of the tip frames, one per arm, e.g. ``("right_tip", "left_tip")``.
+    tip_frames : tuple of int
+        Pinocchio frame ids of the tips.
+    arm_dofs : tuple of numpy.ndarray
+        For each tip, the velocity indices of the joints that move it (root excluded).
+    joint_names : tuple of str
+        Actuated joints in velocity order (``v[nb:]``).
+    nb : int
+        Number of root (base) velocity coordinates: 3 planar, 1 prismatic.
+    task_dim : int
+        Dimension of a tip's task space: 2 planar (x, y), 1 prismatic (x).
+    """
+
+    model: pin.Model
+    source: str
+    root: str
+    tips: tuple[str, ...]
+    tip_frames: tuple[int, ...]
+    arm_dofs: tuple[np.ndarray, ...]
+    joint_names: tuple[str, ...]
+    nb: int
+    task_dim: int
+
+    @property
+    def nq(self) -> int:
+        """Size of Pinocchio's configuration ``q``."""
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        """Size of the velocity ``v`` (and of ``qm`` and ``xi``)."""
+        return self.model.nv
+
+    def data(self) -> pin.Data:
+        """A fresh Pinocchio workspace for this model."""
+        return self.model.createData()
+
+    def tip_index(self, tip: str | int) -> int:
+        """Index into :attr:`tips` of a tip given by name or index."""
+        if isinstance(tip, int | np.integer) and 0 <= tip < len(self.tips):
+            return int(tip)
+        if tip in self.tips:
+            return self.tips.index(tip)
+        raise InputError("tip", f"got {tip!r}", f"expected one of {list(self.tips)}")
+
+    def summary(self) -> str:
+        """A few lines describing the model (masses, joints, tips)."""
+        mass = sum(inertia.mass for inertia in self.model.inertias)
+        lines = [
+            f"robot {self.model.name!r} from {Path(self.source).name}",
+            f"  root: {self.root} ({self.nb} dof), nq = {self.nq}, nv = {self.nv}",
+            f"  total mass: {mass:.4g} kg",
+            f"  joints: {', '.join(self.joint_names)}",
+        ]
+        for name, dofs in zip(self.tips, self.arm_dofs, strict=True):
+            joints = [self.joint_names[i - self.nb] for i in dofs]
+            lines.append(f"  arm {name}: {', '.join(joints)}")
+        return "\n".join(lines)
+
+
+def _check_urdf_text(path: Path) -> None:
+    """Reject what Pinocchio would refuse with an unclear message, or silently accept."""
+    try:
+        tree = ET.parse(path)
+    except ET.ParseError as exc:
+        raise ModelError(str(path), f"is not well-formed XML ({exc})", "expected a URDF file") from None
+    root = tree.getroot()
+    if root.tag != "robot":
+        raise ModelError(str(path), f"top element is <{root.tag}>", "expected a URDF <robot>")
+    for link in root.iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        name = link.get("name", "?")
+        mass = inertial.find("mass")
+        try:
+            m = float(mass.get("value")) if mass is not None else float("nan")
+        except (TypeError, ValueError):
+            m = float("nan")
+        if not m > 0 or not np.isfinite(m):
+            raise ModelError(
+                f"{path}: link {name!r}", f"mass is {mass.get('value') if mass is not None else None}",
+                "expected a finite mass > 0 kg",
+            )
+        inertia = inertial.find("inertia")
+        for key in ("ixx", "iyy", "izz"):
+            raw = inertia.get(key) if inertia is not None else None
+            try:
+                value = float(raw)
+            except (TypeError, ValueError):
+                value = float("nan")
+            if not value > 0 or not np.isfinite(value):
+                raise ModelError(
+                    f"{path}: link {name!r}", f"inertia {key} is {raw}",
+                    "expected a finite moment of inertia > 0 kg m^2",
+                )
+
+
+def load_robot(
+    path: str | Path | None = None,
+    *,
+    tips: Sequence[str] = ("right_tip", "left_tip"),
+    root: str = "planar",
+) -> Robot:
+    """Load a free-floating robot from a URDF.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        URDF file. Default: the paper's robot, ``urdf/dual_arm_free_flyer.urdf``
+        shipped with ffdock.
+    tips : sequence of str
+        Names of the arm tip frames, one per arm.
+    root : {"planar", "prismatic"}
+        Expected type of the root joint (from the ``world`` link): ``planar`` for
+        the space robot, ``prismatic`` (along x) for the one-DOF model of Fig 1.
+
+    Returns
+    -------
+    Robot
+
+    Raises
+    ------
+    ModelError
+        The file is missing or malformed, the root joint is not of type ``root``,
+        a tip frame is missing, a body has no positive mass or inertia, a joint is
+        not one-DOF revolute or prismatic, or an arm has fewer joints than its task
+        dimension. The message names the file and the item.
+    """
+    if root not in _ROOTS:
+        raise InputError("root", f"got {root!r}", f"expected one of {sorted(_ROOTS)}")
+    path = Path(path) if path is not None else data_path("urdf", "dual_arm_free_flyer.urdf")
+    if not path.is_file():
+        raise ModelError(str(path), "no such file", "expected the path of a URDF file")
+    _check_urdf_text(path)
+    try:
+        model = pin.buildModelFromUrdf(str(path))
+    except (ValueError, RuntimeError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ModelError(str(path), f"Pinocchio cannot read it ({first})", "expected a valid URDF") from None
+    shortname, task_dim = _ROOTS[root]
+    if model.njoints < 2 or model.joints[1].shortname() != shortname:
+        found = model.joints[1].shortname() if model.njoints > 1 else "nothing"
+        name = model.names[1] if model.njoints > 1 else "-"
+        raise ModelError(
+            str(path), f"root joint {name!r} is {found}",
+            f"expected a {root} joint ({shortname}) from the world link",
+        )
+    for jid in range(2, model.njoints):
+        if model.nqs[jid] != 1 or model.nvs[jid] != 1:
+            raise ModelError(
+                f"{path}: joint {model.names[jid]!r}", f"is {model.joints[jid].shortname()}",
+                "expected revolute (with limits) or prismatic joints of one degree of freedom",
+            )
+    for jid in range(1, model.njoints):
+        if model.inertias[jid].mass <= 0:
+            raise ModelError(
+                f"{path}: joint {model.names[jid]!r}", "moves a body of zero mass",
+                "expected every moving body to have a mass > 0 kg",
+            )
+    nb = model.nvs[1]
+    tip_frames, arm_dofs = [], []
+    for tip in tips:
+        if not model.existFrame(tip):
+            raise ModelError(
+                str(path), f"has no frame named {tip!r}", f"expected the tip frames {list(tips)}"
+            )
+        fid = model.getFrameId(tip)
+        chain = [j for j in model.supports[model.frames[fid].parentJoint] if j >= 2]
+        if len(chain) < task_dim:
+            raise ModelError(
+                f"{path}: arm {tip!r}", f"has {len(chain)} joint(s)",
+                f"expected at least {task_dim} joints between the base and the tip",
+            )
+        tip_frames.append(fid)
+        arm_dofs.append(np.array([model.idx_vs[j] for j in chain], dtype=int))
+    joint_names = tuple(model.names[j] for j in range(2, model.njoints))
+    return Robot(
+        model=model, source=str(path), root=root, tips=tuple(tips), tip_frames=tuple(tip_frames),
+        arm_dofs=tuple(arm_dofs), joint_names=joint_names, nb=nb, task_dim=task_dim,
+    )
+
+
+# --------------------------------------------------------------------------- coordinates
+
+
+def configuration(robot: Robot, qm: np.ndarray) -> np.ndarray:
+    """Pinocchio's ``q`` (nq,) from the paper's minimal coordinates ``qm`` (nv,)."""
+    if robot.root == "prismatic":
+        return np.array(qm, dtype=float)
+    q = np.empty(robot.nq)
+    q[0:2] = qm[0:2]
+    q[2], q[3] = np.cos(qm[2]), np.sin(qm[2])
+    q[4:] = qm[3:]
+    return q
+
+
+def minimal_coordinates(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """The paper's ``qm`` (nv,) from Pinocchio's ``q`` (nq,); phi in (-pi, pi]."""
+    if robot.root == "prismatic":
+        return np.array(q, dtype=float)
+    qm = np.empty(robot.nv)
+    qm[0:2] = q[0:2]
+    qm[2] = np.arctan2(q[3], q[2])
+    qm[3:] = q[4:]
+    return qm
+
+
+def q_from_paper(
+    robot: Robot, base: Sequence[float], joints: Mapping[str, float] | Sequence[float]
+) -> np.ndarray:
+    """Pinocchio's ``q`` from the base pose and joint angles.
+
+    Parameters
+    ----------
+    base : sequence of float
+        ``(X_CM, Y_CM, phi)`` in m, m, rad for the planar root; ``(x,)`` for the
+        prismatic one.
+    joints : mapping or sequence
+        Joint angles (rad) or displacements (m), by joint name, or a sequence in
+        ``robot.joint_names`` order. A mapping must name every joint.
+    """
+    base = check_finite_array("base", base, (robot.nb,))
+    if isinstance(joints, Mapping):
+        unknown = set(joints) - set(robot.joint_names)
+        missing = [n for n in robot.joint_names if n not in joints]
+        if unknown or missing:
+            raise InputError(
+                "joints", f"unknown {sorted(unknown)}, missing {missing}",
+                f"expected exactly the joints {list(robot.joint_names)}",
+            )
+        joints = [joints[n] for n in robot.joint_names]
+    theta = check_finite_array("joints", joints, (robot.nv - robot.nb,))
+    return configuration(robot, np.concatenate([base, theta]))
+
+
+def _base_rotation(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """R(phi) (2, 2) of a planar root from ``q``."""
+    c, s = q[2], q[3]
+    return np.array([[c, -s], [s, c]])
+
+
+def velocity_map(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """T (nv, nv) with ``v = T @ xi``: world-frame base velocity to Pinocchio's base frame.
+
+    ``T = blockdiag(R(phi)^T, 1, I)`` for the planar root, the identity otherwise.
+    """
+    T = np.eye(robot.nv)
+    if robot.root == "planar":
+        T[0:2, 0:2] = _base_rotation(robot, q).T
+    return T
+
+
+def v_from_world(robot: Robot, q: np.ndarray, xi: np.ndarray) -> np.ndarray:
+    """Pinocchio's ``v`` from the paper's ``xi = (X_CM dot, Y_CM dot, phi dot, theta dot)``."""
+    v = np.array(xi, dtype=float)
+    if robot.root == "planar":
+        v[0:2] = _base_rotation(robot, q).T @ xi[0:2]
+    return v
+
+
+def world_from_v(robot: Robot, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The paper's ``xi`` (base velocity in the world frame) from Pinocchio's ``v``."""
+    xi = np.array(v, dtype=float)
+    if robot.root == "planar":
+        xi[0:2] = _base_rotation(robot, q) @ v[0:2]
+    return xi
+
+
+def configuration_rate(robot: Robot, qm: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``d(qm)/dt`` (nv,) from minimal coordinates and Pinocchio's ``v``; equals ``xi``."""
+    xi = np.array(v, dtype=float)
+    if robot.root == "planar":
+        c, s = np.cos(qm[2]), np.sin(qm[2])
+        xi[0] = c * v[0] - s * v[1]
+        xi[1] = s * v[0] + c * v[1]
+    return xi
+
+
+# --------------------------------------------------------------------------- kinematics
+
+
+def _rows(robot: Robot) -> slice:
+    return slice(0, robot.task_dim)
+
+
+def tip_position(robot: Robot, data: pin.Data, q: np.ndarray, tip: str | int) -> np.ndarray:
+    """Tip position in the world frame, (task_dim,) in m: ``(X_tip, Y_tip)`` of Eqs 3-4."""
+    fid = robot.tip_frames[robot.tip_index(tip)]
+    pin.forwardKinematics(robot.model, data, q)
+    return pin.updateFramePlacement(robot.model, data, fid).translation[_rows(robot)].copy()
+
+
+def tip_jacobian(
+    robot: Robot, data: pin.Data, q: np.ndarray, tip: str | int, *, world: bool = True
+) -> np.ndarray:
+    """Inertial-frame tip Jacobian (task_dim, nv) in m/(m or rad).
+
+    Parameters
+    ----------
+    world : bool
+        ``True`` (default): with respect to the paper's world-frame generalised
+        velocity ``xi``, the form of Eqs 5-6. ``False``: with respect to
+        Pinocchio's ``v``.
+    """
+    fid = robot.tip_frames[robot.tip_index(tip)]
+    pin.computeJointJacobians(robot.model, data, q)
+    pin.updateFramePlacements(robot.model, data)
+    J = pin.getFrameJacobian(robot.model, data, fid, _LWA)[_rows(robot)]
+    return J @ velocity_map(robot, q) if world else J
+
+
+def tip_velocity(
+    robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, tip: str | int
+) -> np.ndarray:
+    """Tip velocity in the world frame, (task_dim,) in m/s, from Pinocchio's ``v``."""
+    fid = robot.tip_frames[robot.tip_index(tip)]
+    pin.forwardKinematics(robot.model, data, q, v)
+    return pin.getFrameVelocity(robot.model, data, fid, _LWA).linear[_rows(robot)].copy()
+
+
+def tip_jacobian_time_derivative(
+    robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, tip: str | int, *, world: bool = True
+) -> np.ndarray:
+    """Time derivative of :func:`tip_jacobian`, (task_dim, nv).
+
+    The tip acceleration is ``J @ xi_dot + Jdot @ xi`` (``world=True``) or
+    ``J @ v_dot + Jdot @ v`` (``world=False``, Pinocchio's velocity).
+    """
+    fid = robot.tip_frames[robot.tip_index(tip)]
+    pin.computeJointJacobiansTimeVariation(robot.model, data, q, v)
+    pin.updateFramePlacements(robot.model, data)
+    rows = _rows(robot)
+    dJ = pin.getFrameJacobianTimeVariation(robot.model, data, fid, _LWA)[rows]
+    if not world or robot.root != "planar":
+        return dJ
+    J = pin.getFrameJacobian(robot.model, data, fid, _LWA)[rows]
+    T = velocity_map(robot, q)
+    dT = np.zeros_like(T)
+    c, s, omega = q[2], q[3], v[2]
+    dT[0:2, 0:2] = omega * np.array([[-s, c], [-c, -s]])  # d/dt R(phi)^T
+    return dJ @ T + J @ dT
+
+
+# --------------------------------------------------------------------------- dynamics
+
+
+def mass_matrix(robot: Robot, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """Joint-space mass matrix M(q) (nv, nv), symmetric, in Pinocchio's coordinates."""
+    M = pin.crba(robot.model, data, q)
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def nonlinear_effects(robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Coriolis and centrifugal terms h(q, v) (nv,), so that ``M v_dot + h = tau`` (no gravity)."""
+    return pin.nonLinearEffects(robot.model, data, q, v).copy()
+
+
+def tip_forces_to_generalized(
+    robot: Robot, data: pin.Data, q: np.ndarray, tip_forces: np.ndarray
+) -> np.ndarray:
+    """Generalised force (nv,) of forces (n_tips, task_dim) in N applied at the tip points.
+
+    The forces are in the world frame; the result is ``sum_i J_i(q)^T f_i`` with
+    ``J_i`` Pinocchio's local-world-aligned linear tip Jacobian.
+    """
+    tip_forces = np.asarray(tip_forces, dtype=float).reshape(len(robot.tips), robot.task_dim)
+    pin.computeJointJacobians(robot.model, data, q)
+    pin.updateFramePlacements(robot.model, data)
+    tau = np.zeros(robot.nv)
+    for fid, f in zip(robot.tip_frames, tip_forces, strict=True):
+        tau += pin.getFrameJacobian(robot.model, data, fid, _LWA)[_rows(robot)].T @ f
+    return tau
+
+
+def forward_dynamics(
+    robot: Robot,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau_joints: np.ndarray,
+    tip_forces: np.ndarray | None = None,
+) -> np.ndarray:
+    """Acceleration ``v_dot`` (nv,) of the free-floating robot (Pinocchio's ABA).
+
+    Parameters
+    ----------
+    tau_joints : numpy.ndarray
+        Joint torques (N m) or forces (N), (nv - nb,), in ``robot.joint_names``
+        order. The base is unactuated.
+    tip_forces : numpy.ndarray, optional
+        External forces at the tips, (n_tips, task_dim) in N, world frame.
+    """
+    tau = np.zeros(robot.nv)
+    tau[robot.nb :] = tau_joints
+    if tip_forces is not None:
+        tau += tip_forces_to_generalized(robot, data, q, tip_forces)
+    return pin.aba(robot.model, data, q, v, tau).copy()
+
+
+def center_of_mass(robot: Robot, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """Position of the system's centre of mass in the world frame, (3,) in m."""
+    return pin.centerOfMass(robot.model, data, q).copy()
+
+
+def momentum(
+    robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Total linear momentum (3,) in kg m/s and angular momentum about the world origin (3,).
+
+    Both in the world frame; for the planar robot the planar parts are
+    ``p[:2]`` and ``L[2]`` (kg m^2/s). Computed from Pinocchio's centroidal
+    momentum, shifted from the centre of mass to the origin.
+    """
+    h = pin.computeCentroidalMomentum(robot.model, data, q, v)
+    p = h.linear.copy()
+    return p, h.angular + np.cross(data.com[0], p)
+
+
+def _root_momentum(robot: Robot, data: pin.Data, p: np.ndarray, L: np.ndarray) -> np.ndarray:
+    """World momentum (p, L about origin) as the root joint's generalised momentum (nb,).
+
+    This is ``S^T`` applied to the system's spatial momentum expressed in the
+    base frame, i.e. the right-hand side of ``M_bb v_b + M_bm theta_dot``.
+    """
+    f_world = pin.Force(np.asarray(p, dtype=float), np.asarray(L, dtype=float))
+    f_base = data.oMi[1].actInv(f_world)
+    return data.joints[1].S.T @ f_base.vector
+
+
+def generalized_jacobian(
+    robot: Robot,
+    data: pin.Data,
+    q: np.ndarray,
+    tip: str | int,
+    momentum_world: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Generalized Jacobian Matrix of the free-floating robot (Umetani and Yoshida).
+
+    With total momentum conserved, the base velocity is not free: it follows
+    from ``M_bb v_b + M_bm theta_dot = h_b(q, momentum)``. Eliminating it gives
+
+        tip velocity = J_star @ theta_dot + drift,
+
+    with ``J_star = J_m - J_b M_bb^-1 M_bm`` and ``drift = J_b M_bb^-1 h_b``, zero
+    only when the system's momentum is zero (SpaceDyn's ``calc_gj`` keeps only
+    ``J_star``).
+
+    Parameters
+    ----------
+    momentum_world : (p, L), optional
+        Total linear momentum (3,) and angular momentum about the world origin
+        (3,), as returned by :func:`momentum`. Default: zero (from rest).
+
+    Returns
+    -------
+    J_star : numpy.ndarray
+        (task_dim, nv - nb), with respect to the joint rates in
+        ``robot.joint_names`` order.
+    drift : numpy.ndarray
+        (task_dim,) tip velocity in m/s due to the system's momentum.
+    """
+    nb = robot.nb
+    M = mass_matrix(robot, data, q)
+    J = tip_jacobian(robot, data, q, tip, world=False)  # leaves data.oMi at q
+    Mbb, Mbm = M[:nb, :nb], M[:nb, nb:]
+    Jb, Jm = J[:, :nb], J[:, nb:]
+    J_star = Jm - Jb @ np.linalg.solve(Mbb, Mbm)
+    if momentum_world is None:
+        return J_star, np.zeros(robot.task_dim)
+    h_b = _root_momentum(robot, data, *momentum_world)
+    return J_star, Jb @ np.linalg.solve(Mbb, h_b)

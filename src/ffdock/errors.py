@@ -1,0 +1,134 @@
+"""One error hierarchy for ffdock, and the helpers that word its messages.
+
+Every message has the same shape, ``<where>: <what is wrong>; <what is accepted>``,
+so that the command line can print it as one line and a Python caller can
+match on it. ``where`` names the file, the key or the parameter field.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+__all__ = [
+    "FfdockError",
+    "InputError",
+    "ModelError",
+    "ScenarioError",
+    "SimulationError",
+    "check_finite_array",
+    "check_number",
+    "input_error",
+]
+
+
+class FfdockError(Exception):
+    """Root of every error ffdock raises on purpose."""
+
+
+class InputError(FfdockError, ValueError):
+    """A user input (parameter, file, key, command-line value) is invalid."""
+
+    def __init__(self, where: str, wrong: str, accepted: str):
+        self.where, self.wrong, self.accepted = where, wrong, accepted
+        super().__init__(f"{where}: {wrong}; {accepted}")
+
+
+class ModelError(InputError):
+    """A robot description (URDF) cannot be used."""
+
+
+class ScenarioError(InputError):
+    """A scenario file or override cannot be used."""
+
+
+class SimulationError(FfdockError, RuntimeError):
+    """A simulation stopped before its end.
+
+    Attributes
+    ----------
+    t : float
+        Simulated time (s) at which it stopped.
+    reason : str
+        Why, in words.
+    partial : object or None
+        What had been computed up to ``t`` (a :class:`ffdock.simulate.Result`
+        when raised by :func:`ffdock.simulate.simulate`).
+    """
+
+    def __init__(self, t: float, reason: str, partial: object | None = None):
+        self.t, self.reason, self.partial = float(t), reason, partial
+        super().__init__(f"simulation failed at t = {self.t:.6g} s: {reason}")
+
+
+def input_error(where: str, wrong: str, accepted: str, cls: type[InputError] = InputError):
+    """Build (not raise) an :class:`InputError` of class ``cls``."""
+    return cls(where, wrong, accepted)
+
+
+def _interval(low: float, high: float, low_open: bool, high_open: bool) -> str:
+    if math.isinf(high) and math.isinf(low):
+        return "a finite number"
+    if math.isinf(high):
+        return f"a finite number {'>' if low_open else '>='} {low:g}"
+    if math.isinf(low):
+        return f"a finite number {'<' if high_open else '<='} {high:g}"
+    return f"a finite number in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+
+
+def check_number(
+    where: str,
+    value: object,
+    *,
+    low: float = -math.inf,
+    high: float = math.inf,
+    low_open: bool = False,
+    high_open: bool = False,
+    cls: type[InputError] = InputError,
+) -> float:
+    """Return ``value`` as a float if it is a finite real number in the interval.
+
+    Parameters
+    ----------
+    where : str
+        Name of the field or key, used as the message's first part.
+    value : object
+        What was given. ``bool`` is refused (``True`` is not a stiffness).
+    low, high : float
+        Bounds of the accepted interval.
+    low_open, high_open : bool
+        Whether each bound is excluded.
+    cls : type
+        Subclass of :class:`InputError` to raise.
+
+    Raises
+    ------
+    InputError
+        ``"<where>: got <value>; expected <interval>"``.
+    """
+    accepted = "expected " + _interval(low, high, low_open, high_open)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise cls(where, f"got {value!r} of type {type(value).__name__}", accepted)
+    x = float(value)
+    if not math.isfinite(x):
+        raise cls(where, f"got {value!r}", accepted)
+    below = x <= low if low_open else x < low
+    above = x >= high if high_open else x > high
+    if below or above:
+        raise cls(where, f"got {value!r}", accepted)
+    return x
+
+
+def check_finite_array(where: str, value: Iterable[float], shape: tuple[int, ...]):
+    """Return ``value`` as a float array of ``shape`` with finite entries, or raise."""
+    import numpy as np
+
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(where, f"got {value!r}", f"expected numbers of shape {shape}") from None
+    if arr.shape != shape:
+        raise InputError(where, f"got shape {arr.shape}", f"expected shape {shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(where, "got a non-finite entry", "expected finite numbers")
+    return arr

@@ -1,0 +1,355 @@
+"""ffdock.dynamics against the paper's Eqs 3-6, finite differences and conservation laws.
+
+The paper's formulas are typed here, independently of the library, as the
+reference. Left arm: MODEL.md section 1 mirrors it, so Eqs 4 and 6 hold with
+theta3 -> -theta3 and theta4 -> -theta4; every comparison below applies that
+substitution explicitly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, seed, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+import ffdock
+from ffdock import dynamics as dy
+
+R_BASE, L1, L2, L3, L4 = 0.12, 0.4, 0.3, 0.4, 0.3
+c, s = np.cos, np.sin
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return ffdock.load_robot()
+
+
+def q_of(robot, x, y, phi, t1, t2, t3, t4):
+    joints = {"right_shoulder": t1, "right_elbow": t2, "left_shoulder": t3, "left_elbow": t4}
+    return dy.q_from_paper(robot, (x, y, phi), joints)
+
+
+def eq3(x, y, phi, t1, t2):
+    return np.array([
+        x + R_BASE * c(phi) + L1 * c(phi + t1) + L2 * c(phi + t1 + t2),
+        y + R_BASE * s(phi) + L1 * s(phi + t1) + L2 * s(phi + t1 + t2),
+    ])
+
+
+def eq4(x, y, phi, t3, t4):
+    return np.array([
+        x - R_BASE * c(phi) - L3 * c(phi + t3) - L4 * c(phi + t3 + t4),
+        y - R_BASE * s(phi) - L3 * s(phi + t3) - L4 * s(phi + t3 + t4),
+    ])
+
+
+def eq5_jacobian(phi, t1, t2):
+    """Eq 5 as a matrix: tip velocity = J @ (Xdot, Ydot, phidot, th1dot, th2dot)."""
+    a1, a12 = phi + t1, phi + t1 + t2
+    return np.array([
+        [1, 0, -R_BASE * s(phi) - L1 * s(a1) - L2 * s(a12), -L1 * s(a1) - L2 * s(a12), -L2 * s(a12)],
+        [0, 1, R_BASE * c(phi) + L1 * c(a1) + L2 * c(a12), L1 * c(a1) + L2 * c(a12), L2 * c(a12)],
+    ])
+
+
+def eq6_jacobian(phi, t3, t4):
+    """Eq 6 as a matrix: tip velocity = J @ (Xdot, Ydot, phidot, th3dot, th4dot)."""
+    a3, a34 = phi + t3, phi + t3 + t4
+    return np.array([
+        [1, 0, R_BASE * s(phi) + L3 * s(a3) + L4 * s(a34), L3 * s(a3) + L4 * s(a34), L4 * s(a34)],
+        [0, 1, -R_BASE * c(phi) - L3 * c(a3) - L4 * c(a34), -L3 * c(a3) - L4 * c(a34), -L4 * c(a34)],
+    ])
+
+
+def columns(robot, arm):
+    """Columns of xi (X, Y, phi, shoulder, elbow) of one arm, in Pinocchio's order."""
+    names = robot.joint_names
+    return [0, 1, 2, 3 + names.index(f"{arm}_shoulder"), 3 + names.index(f"{arm}_elbow")]
+
+
+angles = st.floats(-np.pi, np.pi, allow_nan=False)
+positions = st.floats(-2.0, 2.0, allow_nan=False)
+configs = st.tuples(positions, positions, angles, angles, angles, angles, angles)
+
+
+def test_tip_positions_at_table_I_angles(robot):
+    # Paper, Section 4: initial tips (0.5932, 0.4718) and, by the mirror symmetry
+    # MODEL.md adopts, (-0.5932, 0.4718). Tolerance 1e-4 m: the paper's 4 decimals.
+    data = robot.data()
+    q = q_of(robot, 0, 0, 0, *np.radians([30, 35, 30, 35]))
+    np.testing.assert_allclose(dy.tip_position(robot, data, q, "right_tip"), [0.5932, 0.4718], atol=1e-4)
+    np.testing.assert_allclose(dy.tip_position(robot, data, q, "left_tip"), [-0.5932, 0.4718], atol=1e-4)
+
+
+@seed(20261213)
+@settings(max_examples=60, deadline=None)
+@given(configs)
+def test_tip_positions_equal_eqs_3_4(robot, cfg):
+    # 1e-12 m: both sides are a few trigonometric terms of magnitude < 3 m in double precision.
+    x, y, phi, t1, t2, t3, t4 = cfg
+    data = robot.data()
+    q = q_of(robot, *cfg)
+    np.testing.assert_allclose(dy.tip_position(robot, data, q, "right_tip"), eq3(x, y, phi, t1, t2), atol=1e-12)
+    # Left arm: Eq 4 with theta3 -> -theta3, theta4 -> -theta4 (mirrored arm).
+    np.testing.assert_allclose(dy.tip_position(robot, data, q, "left_tip"), eq4(x, y, phi, -t3, -t4), atol=1e-12)
+
+
+@seed(20261214)
+@settings(max_examples=60, deadline=None)
+@given(configs)
+def test_tip_jacobians_equal_eqs_5_6(robot, cfg):
+    # 1e-12: entries are O(1) sums of trigonometric terms.
+    x, y, phi, t1, t2, t3, t4 = cfg
+    data = robot.data()
+    q = q_of(robot, *cfg)
+    JR = dy.tip_jacobian(robot, data, q, "right_tip")
+    JL = dy.tip_jacobian(robot, data, q, "left_tip")
+    np.testing.assert_allclose(JR[:, columns(robot, "right")], eq5_jacobian(phi, t1, t2), atol=1e-12)
+    # Left arm: Eq 6 with theta3 -> -theta3, theta4 -> -theta4. The joint columns
+    # change sign too, because d/dtheta3 = -d/d(-theta3).
+    ref = eq6_jacobian(phi, -t3, -t4)
+    ref[:, 3:] *= -1
+    np.testing.assert_allclose(JL[:, columns(robot, "left")], ref, atol=1e-12)
+    # Each tip is not moved by the other arm's joints.
+    other = [i for i in range(7) if i not in columns(robot, "right")]
+    np.testing.assert_array_equal(JR[:, other], 0.0)
+
+
+def test_tip_jacobian_equals_central_differences(robot):
+    rng = np.random.default_rng(1)
+    data = robot.data()
+    h = 1e-6
+    for _ in range(10):
+        qm = rng.uniform(-1, 1, robot.nv)
+        for tip in robot.tips:
+            J = dy.tip_jacobian(robot, data, dy.configuration(robot, qm), tip)
+            fd = np.empty_like(J)
+            for k in range(robot.nv):
+                e = np.zeros(robot.nv)
+                e[k] = h
+                plus = dy.tip_position(robot, data, dy.configuration(robot, qm + e), tip)
+                minus = dy.tip_position(robot, data, dy.configuration(robot, qm - e), tip)
+                fd[:, k] = (plus - minus) / (2 * h)
+            # Central differences: truncation O(h^2) ~ 1e-12, round-off eps/h ~ 1e-10.
+            np.testing.assert_allclose(J, fd, atol=1e-8)
+
+
+def test_jacobian_time_derivative_equals_central_differences(robot):
+    rng = np.random.default_rng(2)
+    data = robot.data()
+    h = 1e-6
+    for _ in range(10):
+        qm, xi = rng.uniform(-1, 1, robot.nv), rng.uniform(-1, 1, robot.nv)
+        q = dy.configuration(robot, qm)
+        v = dy.v_from_world(robot, q, xi)
+        for tip in robot.tips:
+            # Along qm(t) = qm + t xi (xi constant), d/dt J_world(q(t)) is the world form.
+            Jp = dy.tip_jacobian(robot, data, dy.configuration(robot, qm + h * xi), tip)
+            Jm = dy.tip_jacobian(robot, data, dy.configuration(robot, qm - h * xi), tip)
+            dJ = dy.tip_jacobian_time_derivative(robot, data, q, v, tip)
+            np.testing.assert_allclose(dJ, (Jp - Jm) / (2 * h), atol=1e-8)  # as above
+            # Pinocchio's form: d/dt J_pin along the motion with v constant equals
+            # the classical tip acceleration at v_dot = 0 divided out, i.e. dJ_pin @ v.
+            dJp = dy.tip_jacobian_time_derivative(robot, data, q, v, tip, world=False)
+            J_pin = dy.tip_jacobian(robot, data, q, tip, world=False)
+            J_w = dy.tip_jacobian(robot, data, q, tip)
+            np.testing.assert_allclose(J_pin @ v, J_w @ xi, atol=1e-13)  # same tip velocity
+            assert dJp.shape == J_pin.shape
+
+
+def test_velocity_conversions_round_trip(robot):
+    rng = np.random.default_rng(3)
+    data = robot.data()
+    for _ in range(5):
+        qm, xi = rng.uniform(-2, 2, robot.nv), rng.normal(size=robot.nv)
+        q = dy.configuration(robot, qm)
+        np.testing.assert_allclose(dy.minimal_coordinates(robot, q), qm, atol=1e-15)
+        v = dy.v_from_world(robot, q, xi)
+        np.testing.assert_allclose(dy.world_from_v(robot, q, v), xi, atol=1e-14)
+        np.testing.assert_allclose(dy.configuration_rate(robot, qm, v), xi, atol=1e-14)
+        np.testing.assert_allclose(dy.velocity_map(robot, q) @ xi, v, atol=1e-14)
+        # The base frame velocity: Pinocchio's base twist, world-aligned, is xi[:2].
+        for tip in robot.tips:
+            np.testing.assert_allclose(
+                dy.tip_velocity(robot, data, q, v, tip),
+                dy.tip_jacobian(robot, data, q, tip) @ xi, atol=1e-13,
+            )
+
+
+def test_aba_equals_crba_solve_and_mass_matrix_is_spd(robot):
+    rng = np.random.default_rng(4)
+    data = robot.data()
+    for _ in range(10):
+        q = dy.configuration(robot, rng.uniform(-np.pi, np.pi, robot.nv))
+        v, tau_j = rng.normal(size=robot.nv), rng.normal(size=robot.nv - robot.nb) * 10
+        forces = rng.normal(size=(2, 2)) * 5
+        M = dy.mass_matrix(robot, data, q)
+        np.testing.assert_array_equal(M, M.T)
+        assert np.linalg.eigvalsh(M).min() > 0
+        tau = np.concatenate([np.zeros(robot.nb), tau_j])
+        tau += dy.tip_forces_to_generalized(robot, data, q, forces)
+        ref = np.linalg.solve(M, tau - dy.nonlinear_effects(robot, data, q, v))
+        got = dy.forward_dynamics(robot, data, q, v, tau_j, forces)
+        # 1e-10 relative: two O(n^3)-free algorithms, condition number of M ~ 1e4.
+        np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-10)
+
+
+def test_mass_matrix_kinetic_energy_matches_pinocchio(robot):
+    # Independent check of M: 1/2 v^T M v equals Pinocchio's kinetic energy by
+    # forward kinematics (sum over bodies), to round-off.
+    import pinocchio as pin
+
+    rng = np.random.default_rng(5)
+    data = robot.data()
+    q = dy.configuration(robot, rng.uniform(-1, 1, robot.nv))
+    v = rng.normal(size=robot.nv)
+    M = dy.mass_matrix(robot, data, q)
+    pin.forwardKinematics(robot.model, data, q, v)
+    kinetic = sum(
+        0.5 * robot.model.inertias[j].vtiv(data.v[j]) for j in range(1, robot.model.njoints)
+    )
+    assert 0.5 * v @ M @ v == pytest.approx(kinetic, rel=1e-12)
+
+
+# --------------------------------------------------------------------------- free floating
+
+
+def _free_floating(robot, qm0, xi0, t_end=2.0, rtol=1e-10):
+    """Integrate the robot under internal joint torques only; returns the solution."""
+    data = robot.data()
+    nv = robot.nv
+    q0 = dy.configuration(robot, qm0)
+    v0 = dy.v_from_world(robot, q0, xi0)
+
+    def torques(t):
+        return np.array([3 * np.sin(2 * t), -2 * np.cos(3 * t), 4 * np.sin(1.5 * t + 1), np.cos(t)])
+
+    def rhs(t, x):
+        qm, v = x[:nv], x[nv:]
+        q = dy.configuration(robot, qm)
+        return np.concatenate([dy.configuration_rate(robot, qm, v),
+                               dy.forward_dynamics(robot, data, q, v, torques(t))])
+
+    sol = solve_ivp(rhs, (0, t_end), np.concatenate([qm0, v0]), method="DOP853",
+                    rtol=rtol, atol=rtol * 1e-2, dense_output=True)
+    assert sol.success
+    return sol
+
+
+QM0 = np.array([0.1, -0.2, 0.3, *np.radians([30, 35, 30, 35])])
+
+
+@pytest.mark.parametrize("start", ["rest", "moving"])
+def test_momentum_is_conserved_and_generalized_jacobian_predicts_tips(robot, start):
+    rng = np.random.default_rng(6)
+    xi0 = np.zeros(robot.nv) if start == "rest" else rng.normal(size=robot.nv) * 0.3
+    rtol = 1e-10
+    sol = _free_floating(robot, QM0, xi0, rtol=rtol)
+    data = robot.data()
+    nv = robot.nv
+    ts = np.linspace(0, 2.0, 41)
+    moments, coms, tips_err, tip_scale = [], [], [], []
+    h0 = None
+    for t in ts:
+        x = sol.sol(t)
+        q, v = dy.configuration(robot, x[:nv]), x[nv:]
+        p, L = dy.momentum(robot, data, q, v)
+        coms.append(dy.center_of_mass(robot, data, q))
+        moments.append(np.concatenate([p[:2], [L[2]]]))
+        h0 = (p, L) if h0 is None else h0
+        for tip in robot.tips:
+            J_star, drift = dy.generalized_jacobian(robot, data, q, tip, h0)
+            vt = dy.tip_velocity(robot, data, q, v, tip)
+            tips_err.append(np.abs(J_star @ v[robot.nb:] + drift - vt).max())
+            tip_scale.append(np.abs(vt).max())
+    moments = np.array(moments)
+    # Momentum scale: what the base alone carries (it is what the arms exchange with it).
+    base_p = 200.0 * np.abs(sol.y[nv:nv + 2]).max() + 40.0 * np.abs(sol.y[nv + 2]).max()
+    scale = max(np.abs(moments[0]).max(), base_p)
+    # 1e-9 relative = 10 x rtol: DOP853's global error on a linear function of the state.
+    assert np.abs(moments - moments[0]).max() <= 1e-9 * scale
+    # Generalized Jacobian with the drift term: 1e-8 relative to the tip speeds
+    # (it solves M_bb, which carries the 1e-9 momentum error times cond(M_bb) ~ 10).
+    assert max(tips_err) <= 1e-8 * max(tip_scale)
+    if start == "rest":
+        coms = np.array(coms)
+        # CoM stays put to 1e-9 m (position error of the integrator at rtol 1e-10).
+        assert np.abs(coms - coms[0]).max() <= 1e-9
+        # The base really moved, so the checks above are not vacuous.
+        assert np.abs(sol.y[2]).max() > 1e-3
+
+
+def test_generalized_jacobian_drift_is_needed_when_moving(robot):
+    # SpaceDyn's calc_gj drops the drift; with non-zero momentum that is wrong by
+    # much more than the tolerance above, so the drift term is exercised.
+    data = robot.data()
+    q = dy.configuration(robot, QM0)
+    v = np.array([0.2, -0.1, 0.3, 0.5, -0.4, 0.2, 0.1])
+    h = dy.momentum(robot, data, q, v)
+    J_star, drift = dy.generalized_jacobian(robot, data, q, "right_tip", h)
+    vt = dy.tip_velocity(robot, data, q, v, "right_tip")
+    np.testing.assert_allclose(J_star @ v[3:] + drift, vt, atol=1e-12)
+    assert np.abs(drift).max() > 0.1
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def _write(tmp_path, text, name="robot.urdf"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _paper_urdf():
+    return dy.data_path("urdf", "dual_arm_free_flyer.urdf").read_text()
+
+
+def test_root_not_planar_is_named(tmp_path):
+    path = _write(tmp_path, _paper_urdf().replace('type="planar"', 'type="floating"'))
+    with pytest.raises(ffdock.ModelError, match=r"robot\.urdf: root joint 'base_joint' is JointModelFreeFlyer"):
+        ffdock.load_robot(path)
+
+
+def test_missing_tip_is_named(tmp_path):
+    path = _write(tmp_path, _paper_urdf().replace('left_tip"', 'left_hand"'))
+    with pytest.raises(ffdock.ModelError, match=r"robot\.urdf: has no frame named 'left_tip'") as info:
+        ffdock.load_robot(path)
+    assert isinstance(info.value, ValueError)
+
+
+def test_missing_file_and_bad_xml(tmp_path):
+    with pytest.raises(ffdock.ModelError, match="no such file"):
+        ffdock.load_robot(tmp_path / "absent.urdf")
+    with pytest.raises(ffdock.ModelError, match="not well-formed XML"):
+        ffdock.load_robot(_write(tmp_path, "<robot><link></robot>"))
+
+
+def test_bad_mass_and_short_arm(tmp_path):
+    bad_mass = _paper_urdf().replace('<mass value="11.76"/>', '<mass value="-1"/>', 1)
+    with pytest.raises(ffdock.ModelError, match=r"link 'right_forearm': mass is -1"):
+        ffdock.load_robot(_write(tmp_path, bad_mass))
+    bad_inertia = _paper_urdf().replace('izz="40"', 'izz="0"')
+    with pytest.raises(ffdock.ModelError, match=r"link 'base': inertia izz is 0"):
+        ffdock.load_robot(_write(tmp_path, bad_inertia))
+    # A one-joint right arm: hang the right tip on the upper arm.
+    short = _paper_urdf().replace(
+        '<parent link="right_forearm"/>\n    <child link="right_tip"/>',
+        '<parent link="right_upper_arm"/>\n    <child link="right_tip"/>',
+    )
+    with pytest.raises(ffdock.ModelError, match=r"arm 'right_tip': has 1 joint"):
+        ffdock.load_robot(_write(tmp_path, short))
+
+
+def test_continuous_joint_refused(tmp_path):
+    text = _paper_urdf().replace('name="right_elbow" type="revolute"', 'name="right_elbow" type="continuous"')
+    with pytest.raises(ffdock.ModelError, match=r"joint 'right_elbow': is JointModelRUBZ"):
+        ffdock.load_robot(_write(tmp_path, text))
+
+
+def test_model_stays_reachable_and_summary(robot):
+    assert robot.model.nq == 8 and robot.model.nv == 7
+    assert set(robot.joint_names) == {"right_shoulder", "right_elbow", "left_shoulder", "left_elbow"}
+    assert "254.9 kg" in robot.summary()
