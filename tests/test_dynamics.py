@@ -32,35 +32,67 @@ def q_of(robot, x, y, phi, t1, t2, t3, t4):
 
 
 def eq3(x, y, phi, t1, t2):
-    return np.array([
-        x + R_BASE * c(phi) + L1 * c(phi + t1) + L2 * c(phi + t1 + t2),
-        y + R_BASE * s(phi) + L1 * s(phi + t1) + L2 * s(phi + t1 + t2),
-    ])
+    return np.array(
+        [
+            x + R_BASE * c(phi) + L1 * c(phi + t1) + L2 * c(phi + t1 + t2),
+            y + R_BASE * s(phi) + L1 * s(phi + t1) + L2 * s(phi + t1 + t2),
+        ]
+    )
 
 
 def eq4(x, y, phi, t3, t4):
-    return np.array([
-        x - R_BASE * c(phi) - L3 * c(phi + t3) - L4 * c(phi + t3 + t4),
-        y - R_BASE * s(phi) - L3 * s(phi + t3) - L4 * s(phi + t3 + t4),
-    ])
+    return np.array(
+        [
+            x - R_BASE * c(phi) - L3 * c(phi + t3) - L4 * c(phi + t3 + t4),
+            y - R_BASE * s(phi) - L3 * s(phi + t3) - L4 * s(phi + t3 + t4),
+        ]
+    )
 
 
 def eq5_jacobian(phi, t1, t2):
     """Eq 5 as a matrix: tip velocity = J @ (Xdot, Ydot, phidot, th1dot, th2dot)."""
     a1, a12 = phi + t1, phi + t1 + t2
-    return np.array([
-        [1, 0, -R_BASE * s(phi) - L1 * s(a1) - L2 * s(a12), -L1 * s(a1) - L2 * s(a12), -L2 * s(a12)],
-        [0, 1, R_BASE * c(phi) + L1 * c(a1) + L2 * c(a12), L1 * c(a1) + L2 * c(a12), L2 * c(a12)],
-    ])
+    return np.array(
+        [
+            [
+                1,
+                0,
+                -R_BASE * s(phi) - L1 * s(a1) - L2 * s(a12),
+                -L1 * s(a1) - L2 * s(a12),
+                -L2 * s(a12),
+            ],
+            [
+                0,
+                1,
+                R_BASE * c(phi) + L1 * c(a1) + L2 * c(a12),
+                L1 * c(a1) + L2 * c(a12),
+                L2 * c(a12),
+            ],
+        ]
+    )
 
 
 def eq6_jacobian(phi, t3, t4):
     """Eq 6 as a matrix: tip velocity = J @ (Xdot, Ydot, phidot, th3dot, th4dot)."""
     a3, a34 = phi + t3, phi + t3 + t4
-    return np.array([
-        [1, 0, R_BASE * s(phi) + L3 * s(a3) + L4 * s(a34), L3 * s(a3) + L4 * s(a34), L4 * s(a34)],
-        [0, 1, -R_BASE * c(phi) - L3 * c(a3) - L4 * c(a34), -L3 * c(a3) - L4 * c(a34), -L4 * c(a34)],
-    ])
+    return np.array(
+        [
+            [
+                1,
+                0,
+                R_BASE * s(phi) + L3 * s(a3) + L4 * s(a34),
+                L3 * s(a3) + L4 * s(a34),
+                L4 * s(a34),
+            ],
+            [
+                0,
+                1,
+                -R_BASE * c(phi) - L3 * c(a3) - L4 * c(a34),
+                -L3 * c(a3) - L4 * c(a34),
+                -L4 * c(a34),
+            ],
+        ]
+    )
 
 
 def columns(robot, arm):
@@ -79,8 +111,12 @@ def test_tip_positions_at_table_I_angles(robot):
     # MODEL.md adopts, (-0.5932, 0.4718). Tolerance 1e-4 m: the paper's 4 decimals.
     data = robot.data()
     q = q_of(robot, 0, 0, 0, *np.radians([30, 35, 30, 35]))
-    np.testing.assert_allclose(dy.tip_position(robot, data, q, "right_tip"), [0.5932, 0.4718], atol=1e-4)
-    np.testing.assert_allclose(dy.tip_position(robot, data, q, "left_tip"), [-0.5932, 0.4718], atol=1e-4)
+    np.testing.assert_allclose(
+        dy.tip_position(robot, data, q, "right_tip"), [0.5932, 0.4718], atol=1e-4
+    )
+    np.testing.assert_allclose(
+        dy.tip_position(robot, data, q, "left_tip"), [-0.5932, 0.4718], atol=1e-4
+    )
 
 
 @seed(20261213)
@@ -91,9 +127,13 @@ def test_tip_positions_equal_eqs_3_4(robot, cfg):
     x, y, phi, t1, t2, t3, t4 = cfg
     data = robot.data()
     q = q_of(robot, *cfg)
-    np.testing.assert_allclose(dy.tip_position(robot, data, q, "right_tip"), eq3(x, y, phi, t1, t2), atol=1e-12)
+    np.testing.assert_allclose(
+        dy.tip_position(robot, data, q, "right_tip"), eq3(x, y, phi, t1, t2), atol=1e-12
+    )
     # Left arm: Eq 4 with theta3 -> -theta3, theta4 -> -theta4 (mirrored arm).
-    np.testing.assert_allclose(dy.tip_position(robot, data, q, "left_tip"), eq4(x, y, phi, -t3, -t4), atol=1e-12)
+    np.testing.assert_allclose(
+        dy.tip_position(robot, data, q, "left_tip"), eq4(x, y, phi, -t3, -t4), atol=1e-12
+    )
 
 
 @seed(20261214)
@@ -106,7 +146,9 @@ def test_tip_jacobians_equal_eqs_5_6(robot, cfg):
     q = q_of(robot, *cfg)
     JR = dy.tip_jacobian(robot, data, q, "right_tip")
     JL = dy.tip_jacobian(robot, data, q, "left_tip")
-    np.testing.assert_allclose(JR[:, columns(robot, "right")], eq5_jacobian(phi, t1, t2), atol=1e-12)
+    np.testing.assert_allclose(
+        JR[:, columns(robot, "right")], eq5_jacobian(phi, t1, t2), atol=1e-12
+    )
     # Left arm: Eq 6 with theta3 -> -theta3, theta4 -> -theta4. The joint columns
     # change sign too, because d/dtheta3 = -d/d(-theta3).
     ref = eq6_jacobian(phi, -t3, -t4)
@@ -174,7 +216,8 @@ def test_velocity_conversions_round_trip(robot):
         for tip in robot.tips:
             np.testing.assert_allclose(
                 dy.tip_velocity(robot, data, q, v, tip),
-                dy.tip_jacobian(robot, data, q, tip) @ xi, atol=1e-13,
+                dy.tip_jacobian(robot, data, q, tip) @ xi,
+                atol=1e-13,
             )
 
 
@@ -229,11 +272,22 @@ def _free_floating(robot, qm0, xi0, t_end=2.0, rtol=1e-10):
     def rhs(t, x):
         qm, v = x[:nv], x[nv:]
         q = dy.configuration(robot, qm)
-        return np.concatenate([dy.configuration_rate(robot, qm, v),
-                               dy.forward_dynamics(robot, data, q, v, torques(t))])
+        return np.concatenate(
+            [
+                dy.configuration_rate(robot, qm, v),
+                dy.forward_dynamics(robot, data, q, v, torques(t)),
+            ]
+        )
 
-    sol = solve_ivp(rhs, (0, t_end), np.concatenate([qm0, v0]), method="DOP853",
-                    rtol=rtol, atol=rtol * 1e-2, dense_output=True)
+    sol = solve_ivp(
+        rhs,
+        (0, t_end),
+        np.concatenate([qm0, v0]),
+        method="DOP853",
+        rtol=rtol,
+        atol=rtol * 1e-2,
+        dense_output=True,
+    )
     assert sol.success
     return sol
 
@@ -262,11 +316,11 @@ def test_momentum_is_conserved_and_generalized_jacobian_predicts_tips(robot, sta
         for tip in robot.tips:
             J_star, drift = dy.generalized_jacobian(robot, data, q, tip, h0)
             vt = dy.tip_velocity(robot, data, q, v, tip)
-            tips_err.append(np.abs(J_star @ v[robot.nb:] + drift - vt).max())
+            tips_err.append(np.abs(J_star @ v[robot.nb :] + drift - vt).max())
             tip_scale.append(np.abs(vt).max())
     moments = np.array(moments)
     # Momentum scale: what the base alone carries (it is what the arms exchange with it).
-    base_p = 200.0 * np.abs(sol.y[nv:nv + 2]).max() + 40.0 * np.abs(sol.y[nv + 2]).max()
+    base_p = 200.0 * np.abs(sol.y[nv : nv + 2]).max() + 40.0 * np.abs(sol.y[nv + 2]).max()
     scale = max(np.abs(moments[0]).max(), base_p)
     # 1e-9 relative = 10 x rtol: DOP853's global error on a linear function of the state.
     assert np.abs(moments - moments[0]).max() <= 1e-9 * scale
@@ -309,13 +363,17 @@ def _paper_urdf():
 
 def test_root_not_planar_is_named(tmp_path):
     path = _write(tmp_path, _paper_urdf().replace('type="planar"', 'type="floating"'))
-    with pytest.raises(ffdock.ModelError, match=r"robot\.urdf: root joint 'base_joint' is JointModelFreeFlyer"):
+    with pytest.raises(
+        ffdock.ModelError, match=r"robot\.urdf: root joint 'base_joint' is JointModelFreeFlyer"
+    ):
         ffdock.load_robot(path)
 
 
 def test_missing_tip_is_named(tmp_path):
     path = _write(tmp_path, _paper_urdf().replace('left_tip"', 'left_hand"'))
-    with pytest.raises(ffdock.ModelError, match=r"robot\.urdf: has no frame named 'left_tip'") as info:
+    with pytest.raises(
+        ffdock.ModelError, match=r"robot\.urdf: has no frame named 'left_tip'"
+    ) as info:
         ffdock.load_robot(path)
     assert isinstance(info.value, ValueError)
 
@@ -344,12 +402,19 @@ def test_bad_mass_and_short_arm(tmp_path):
 
 
 def test_continuous_joint_refused(tmp_path):
-    text = _paper_urdf().replace('name="right_elbow" type="revolute"', 'name="right_elbow" type="continuous"')
+    text = _paper_urdf().replace(
+        'name="right_elbow" type="revolute"', 'name="right_elbow" type="continuous"'
+    )
     with pytest.raises(ffdock.ModelError, match=r"joint 'right_elbow': is JointModelRUBZ"):
         ffdock.load_robot(_write(tmp_path, text))
 
 
 def test_model_stays_reachable_and_summary(robot):
     assert robot.model.nq == 8 and robot.model.nv == 7
-    assert set(robot.joint_names) == {"right_shoulder", "right_elbow", "left_shoulder", "left_elbow"}
+    assert set(robot.joint_names) == {
+        "right_shoulder",
+        "right_elbow",
+        "left_shoulder",
+        "left_elbow",
+    }
     assert "254.9 kg" in robot.summary()

@@ -163,7 +163,9 @@ def _check_urdf_text(path: Path) -> None:
     try:
         tree = ET.parse(path)
     except ET.ParseError as exc:
-        raise ModelError(str(path), f"is not well-formed XML ({exc})", "expected a URDF file") from None
+        raise ModelError(
+            str(path), f"is not well-formed XML ({exc})", "expected a URDF file"
+        ) from None
     root = tree.getroot()
     if root.tag != "robot":
         raise ModelError(str(path), f"top element is <{root.tag}>", "expected a URDF <robot>")
@@ -179,7 +181,8 @@ def _check_urdf_text(path: Path) -> None:
             m = float("nan")
         if not m > 0 or not np.isfinite(m):
             raise ModelError(
-                f"{path}: link {name!r}", f"mass is {mass.get('value') if mass is not None else None}",
+                f"{path}: link {name!r}",
+                f"mass is {mass.get('value') if mass is not None else None}",
                 "expected a finite mass > 0 kg",
             )
         inertia = inertial.find("inertia")
@@ -191,7 +194,8 @@ def _check_urdf_text(path: Path) -> None:
                 value = float("nan")
             if not value > 0 or not np.isfinite(value):
                 raise ModelError(
-                    f"{path}: link {name!r}", f"inertia {key} is {raw}",
+                    f"{path}: link {name!r}",
+                    f"inertia {key} is {raw}",
                     "expected a finite moment of inertia > 0 kg m^2",
                 )
 
@@ -237,25 +241,30 @@ def load_robot(
         model = pin.buildModelFromUrdf(str(path))
     except (ValueError, RuntimeError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ModelError(str(path), f"Pinocchio cannot read it ({first})", "expected a valid URDF") from None
+        raise ModelError(
+            str(path), f"Pinocchio cannot read it ({first})", "expected a valid URDF"
+        ) from None
     shortname, task_dim = _ROOTS[root]
     if model.njoints < 2 or model.joints[1].shortname() != shortname:
         found = model.joints[1].shortname() if model.njoints > 1 else "nothing"
         name = model.names[1] if model.njoints > 1 else "-"
         raise ModelError(
-            str(path), f"root joint {name!r} is {found}",
+            str(path),
+            f"root joint {name!r} is {found}",
             f"expected a {root} joint ({shortname}) from the world link",
         )
     for jid in range(2, model.njoints):
         if model.nqs[jid] != 1 or model.nvs[jid] != 1:
             raise ModelError(
-                f"{path}: joint {model.names[jid]!r}", f"is {model.joints[jid].shortname()}",
+                f"{path}: joint {model.names[jid]!r}",
+                f"is {model.joints[jid].shortname()}",
                 "expected revolute (with limits) or prismatic joints of one degree of freedom",
             )
     for jid in range(1, model.njoints):
         if model.inertias[jid].mass <= 0:
             raise ModelError(
-                f"{path}: joint {model.names[jid]!r}", "moves a body of zero mass",
+                f"{path}: joint {model.names[jid]!r}",
+                "moves a body of zero mass",
                 "expected every moving body to have a mass > 0 kg",
             )
     nb = model.nvs[1]
@@ -269,15 +278,23 @@ def load_robot(
         chain = [j for j in model.supports[model.frames[fid].parentJoint] if j >= 2]
         if len(chain) < task_dim:
             raise ModelError(
-                f"{path}: arm {tip!r}", f"has {len(chain)} joint(s)",
+                f"{path}: arm {tip!r}",
+                f"has {len(chain)} joint(s)",
                 f"expected at least {task_dim} joints between the base and the tip",
             )
         tip_frames.append(fid)
         arm_dofs.append(np.array([model.idx_vs[j] for j in chain], dtype=int))
     joint_names = tuple(model.names[j] for j in range(2, model.njoints))
     return Robot(
-        model=model, source=str(path), root=root, tips=tuple(tips), tip_frames=tuple(tip_frames),
-        arm_dofs=tuple(arm_dofs), joint_names=joint_names, nb=nb, task_dim=task_dim,
+        model=model,
+        source=str(path),
+        root=root,
+        tips=tuple(tips),
+        tip_frames=tuple(tip_frames),
+        arm_dofs=tuple(arm_dofs),
+        joint_names=joint_names,
+        nb=nb,
+        task_dim=task_dim,
     )
 
 
@@ -326,7 +343,8 @@ def q_from_paper(
         missing = [n for n in robot.joint_names if n not in joints]
         if unknown or missing:
             raise InputError(
-                "joints", f"unknown {sorted(unknown)}, missing {missing}",
+                "joints",
+                f"unknown {sorted(unknown)}, missing {missing}",
                 f"expected exactly the joints {list(robot.joint_names)}",
             )
         joints = [joints[n] for n in robot.joint_names]
@@ -420,7 +438,13 @@ def tip_velocity(
 
 
 def tip_jacobian_time_derivative(
-    robot: Robot, data: pin.Data, q: np.ndarray, v: np.ndarray, tip: str | int, *, world: bool = True
+    robot: Robot,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    tip: str | int,
+    *,
+    world: bool = True,
 ) -> np.ndarray:
     """Time derivative of :func:`tip_jacobian`, (task_dim, nv).
 

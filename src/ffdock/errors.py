@@ -73,7 +73,9 @@ def _interval(low: float, high: float, low_open: bool, high_open: bool) -> str:
         return f"a finite number {'>' if low_open else '>='} {low:g}"
     if math.isinf(low):
         return f"a finite number {'<' if high_open else '<='} {high:g}"
-    return f"a finite number in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+    return (
+        f"a finite number in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+    )
 
 
 def check_number(

@@ -1,0 +1,375 @@
+"""A run of the paper's manoeuvre, as frozen dataclasses read from TOML.
+
+A :class:`Scenario` holds every value of Tables I and II, the manoeuvre's times
+and speeds (Eqs 16-19) and the integrator's settings. It is read with
+:func:`load_scenario` from a TOML file (stdlib ``tomllib``) whose tables mirror
+the dataclasses::
+
+    [robot]       urdf, tips
+    [initial]     base_x, base_y, base_phi_deg, joints_deg = {name = angle}
+    [controller]  K_c, R_c, M_c, mu, beta, alpha         (ffdock.impedance)
+    [foundation]  M_f, I_f, K_f, R_f                     (ffdock.impedance)
+    [adaptive]    F_lim, K_ini, K_GP, K_GI, K_tau, R_tau (ffdock.impedance)
+    [object]      mass, inertia                          (ffdock.grasp)
+    [contact]     K_g, R_g, K_p, R_p, crush_limit        (ffdock.grasp)
+    [trajectory]  t0, t_end, A, R
+    [solver]      method, rtol, atol, sample_dt, max_events
+
+Every key is optional (the default is the ``paper`` scenario's value); an
+unknown key, a wrong type or an out-of-range value raises
+:class:`~ffdock.errors.ScenarioError` naming the file and key and what is accepted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+
+from .dynamics import data_path
+from .errors import InputError, ScenarioError, check_number
+from .grasp import ContactParams, ObjectParams
+from .impedance import AdaptiveGainParams, ControllerParams, FoundationParams
+
+__all__ = [
+    "BUILTIN",
+    "InitialConfig",
+    "RobotSpec",
+    "Scenario",
+    "SolverSettings",
+    "Trajectory",
+    "apply_overrides",
+    "load_scenario",
+    "parse_override",
+    "scenario_from_dict",
+    "scenario_to_dict",
+]
+
+#: Scenarios shipped with ffdock, by name.
+BUILTIN = ("paper", "stiff_gripper")
+
+_TABLE_I = MappingProxyType(
+    {"right_shoulder": 30.0, "right_elbow": 35.0, "left_shoulder": 30.0, "left_elbow": 35.0}
+)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RobotSpec:
+    """Which robot to load."""
+
+    urdf: str = ""
+    """URDF path; empty for the paper's robot shipped with ffdock. Relative paths are
+    relative to the scenario file."""
+    tips: tuple[str, str] = ("right_tip", "left_tip")
+    """Tip frames of the arm pressing the object's +x face and of the one pressing its -x face."""
+
+    def __post_init__(self):
+        if len(self.tips) != 2 or len(set(self.tips)) != 2:
+            raise InputError(
+                "robot.tips", f"got {list(self.tips)}", "expected two distinct frame names"
+            )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class InitialConfig:
+    """Initial configuration at rest (Table I)."""
+
+    base_x: float = 0.0
+    """Base centre of mass X_CM, m (frames {A} and {V} coincide at t = 0)."""
+    base_y: float = 0.0
+    """Base centre of mass Y_CM, m."""
+    base_phi_deg: float = 0.0
+    """Robot base angle phi, degrees (Table I, "Robot base angle")."""
+    joints_deg: Mapping[str, float] = field(default_factory=lambda: dict(_TABLE_I))
+    """Joint angles by URDF joint name, degrees (Table I, theta_1..theta_4)."""
+
+    def __post_init__(self):
+        check_number("initial.base_x", self.base_x)
+        check_number("initial.base_y", self.base_y)
+        check_number("initial.base_phi_deg", self.base_phi_deg, low=-360, high=360)
+        for name, value in self.joints_deg.items():
+            check_number(f"initial.joints_deg.{name}", value, low=-360, high=360)
+        object.__setattr__(self, "joints_deg", dict(self.joints_deg))  # a private copy
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Trajectory:
+    """The manoeuvre of Eqs 16-19 (MODEL.md section 4)."""
+
+    t0: float = 2.0
+    """End of the grasp phase and start of docking t0, s."""
+    t_end: float = 2.75
+    """End of the docking phase, s; omega = pi / (t_end - t0)."""
+    A: float = 0.21
+    """Grasp squeeze speed A of each tip towards the object, m/s (not in the paper; MODEL.md section 4)."""
+    R: float = 0.10
+    """Docking speed R of both tips along the half circle, m/s (not in the paper; MODEL.md section 4)."""
+
+    def __post_init__(self):
+        check_number("trajectory.t0", self.t0, low=0.0, low_open=True)
+        check_number("trajectory.t_end", self.t_end, low=0.0, low_open=True)
+        if not self.t_end > self.t0:
+            raise InputError(
+                "trajectory.t_end", f"got {self.t_end!r} <= t0 = {self.t0!r}", "expected t_end > t0"
+            )
+        check_number("trajectory.A", self.A, low=0.0, high=10.0)
+        check_number("trajectory.R", self.R, low=0.0, high=10.0)
+
+    @property
+    def omega(self) -> float:
+        """Angular rate of the docking path, rad/s (Eqs 16-19)."""
+        return math.pi / (self.t_end - self.t0)
+
+
+_METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SolverSettings:
+    """How ``scipy.integrate.solve_ivp`` integrates each piece."""
+
+    method: str = "DOP853"
+    """Integration method, one of DOP853, RK45, RK23, Radau, BDF, LSODA."""
+    rtol: float = 1e-9
+    """Relative tolerance."""
+    atol: float = 1e-12
+    """Absolute tolerance (state in SI units)."""
+    sample_dt: float = 1e-3
+    """Output sampling period, s (dense output)."""
+    max_events: int = 1000
+    """Most solver events (restarts) allowed before the run is declared chattering."""
+
+    def __post_init__(self):
+        if self.method not in _METHODS:
+            raise InputError(
+                "solver.method", f"got {self.method!r}", f"expected one of {list(_METHODS)}"
+            )
+        check_number("solver.rtol", self.rtol, low=1e-14, high=1e-2)
+        check_number("solver.atol", self.atol, low=0.0, high=1.0, low_open=True)
+        check_number("solver.sample_dt", self.sample_dt, low=1e-6, high=1.0)
+        if (
+            isinstance(self.max_events, bool)
+            or not isinstance(self.max_events, int)
+            or not (1 <= self.max_events <= 1_000_000)
+        ):
+            raise InputError(
+                "solver.max_events",
+                f"got {self.max_events!r}",
+                "expected an integer in [1, 1000000]",
+            )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Scenario:
+    """Everything one run needs; defaults are the paper's (Tables I and II, MODEL.md)."""
+
+    name: str = "paper"
+    """Label for outputs."""
+    robot: RobotSpec = field(default_factory=RobotSpec)
+    initial: InitialConfig = field(default_factory=InitialConfig)
+    controller: ControllerParams = field(default_factory=ControllerParams)
+    foundation: FoundationParams = field(default_factory=FoundationParams)
+    adaptive: AdaptiveGainParams = field(default_factory=AdaptiveGainParams)
+    object: ObjectParams = field(default_factory=ObjectParams)
+    contact: ContactParams = field(default_factory=ContactParams)
+    trajectory: Trajectory = field(default_factory=Trajectory)
+    solver: SolverSettings = field(default_factory=SolverSettings)
+
+
+_SECTIONS = {f.name: f for f in dataclasses.fields(Scenario) if f.name != "name"}
+
+
+def _section_types(cls) -> dict[str, object]:
+    hints = typing.get_type_hints(cls)
+    return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
+
+
+def _expect_type(where: str, value: object, hint: object) -> object:
+    """Check a TOML value against a field's annotation; return it converted."""
+    origin = typing.get_origin(hint)
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ScenarioError(
+                where, f"got {value!r} of type {type(value).__name__}", "expected a number"
+            )
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(
+                where, f"got {value!r} of type {type(value).__name__}", "expected an integer"
+            )
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ScenarioError(
+                where, f"got {value!r} of type {type(value).__name__}", "expected a string"
+            )
+        return value
+    if origin is tuple:
+        if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
+            raise ScenarioError(where, f"got {value!r}", "expected a list of strings")
+        return tuple(value)
+    if origin is Mapping or hint is Mapping:
+        if not isinstance(value, Mapping):
+            raise ScenarioError(where, f"got {value!r}", "expected a table of name = number")
+        for key, item in value.items():
+            if isinstance(item, bool) or not isinstance(item, int | float):
+                raise ScenarioError(f"{where}.{key}", f"got {item!r}", "expected a number")
+        return {k: float(v) for k, v in value.items()}
+    raise AssertionError(f"unhandled annotation {hint!r}")  # a programming error, not user input
+
+
+def scenario_from_dict(
+    doc: Mapping[str, object], *, where: str = "scenario", base_dir: Path | None = None
+) -> Scenario:
+    """Build and validate a :class:`Scenario` from a nested mapping (a parsed TOML document).
+
+    Parameters
+    ----------
+    doc : mapping
+        Tables as in the module docstring; missing keys take their default.
+    where : str
+        Prefix of error messages (the file name).
+    base_dir : Path, optional
+        Directory against which a relative ``robot.urdf`` is resolved.
+
+    Raises
+    ------
+    ScenarioError
+        ``"<where>: <section.key>: <what is wrong>; <what is accepted>"``.
+    """
+    if not isinstance(doc, Mapping):
+        raise ScenarioError(where, f"got {type(doc).__name__}", "expected a table")
+    kwargs: dict[str, object] = {}
+    for key, value in doc.items():
+        if key == "name":
+            kwargs["name"] = _expect_type(f"{where}: name", value, str)
+            continue
+        if key not in _SECTIONS:
+            raise ScenarioError(
+                f"{where}: {key}", "unknown key", f"expected one of {['name', *_SECTIONS]}"
+            )
+        cls = _SECTIONS[key].default_factory().__class__
+        if not isinstance(value, Mapping):
+            raise ScenarioError(f"{where}: {key}", f"got {value!r}", "expected a table")
+        types = _section_types(cls)
+        fields_in: dict[str, object] = {}
+        for fname, fvalue in value.items():
+            if fname not in types:
+                raise ScenarioError(
+                    f"{where}: {key}.{fname}", "unknown key", f"expected one of {list(types)}"
+                )
+            fields_in[fname] = _expect_type(f"{where}: {key}.{fname}", fvalue, types[fname])
+        if key == "robot" and fields_in.get("urdf") and base_dir is not None:
+            path = Path(str(fields_in["urdf"]))
+            fields_in["urdf"] = str(path if path.is_absolute() else base_dir / path)
+        try:
+            kwargs[key] = cls(**fields_in)
+        except InputError as exc:
+            field_name = exc.where.split(".", 1)[1] if "." in exc.where else exc.where
+            raise ScenarioError(f"{where}: {key}.{field_name}", exc.wrong, exc.accepted) from None
+    return Scenario(**kwargs)
+
+
+def _resolve(path_or_name: str | Path) -> Path:
+    text = str(path_or_name)
+    if text in BUILTIN:
+        return data_path("scenarios", f"{text}.toml")
+    return Path(text)
+
+
+def load_scenario(
+    path_or_name: str | Path = "paper", overrides: Mapping[str, object] | None = None
+) -> Scenario:
+    """Read a scenario file (or a built-in one by name: ``paper``, ``stiff_gripper``).
+
+    Parameters
+    ----------
+    path_or_name : str or Path
+        A TOML file, or the name of a shipped scenario.
+    overrides : mapping, optional
+        ``{"section.key": value}`` applied on top of the file, validated the same way.
+    """
+    path = _resolve(path_or_name)
+    if not path.is_file():
+        raise ScenarioError(
+            str(path_or_name),
+            "no such file",
+            f"expected a TOML scenario file or one of {list(BUILTIN)}",
+        )
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ScenarioError(
+            str(path), f"is not valid TOML ({exc})", "expected a TOML document"
+        ) from None
+    if overrides:
+        doc = apply_overrides(doc, overrides, where=str(path))
+    return scenario_from_dict(doc, where=str(path), base_dir=path.parent)
+
+
+def apply_overrides(
+    doc: Mapping[str, object], overrides: Mapping[str, object], *, where: str = "--set"
+) -> dict:
+    """Return a copy of ``doc`` with ``{"section.key": value}`` entries set (validated later)."""
+    out = {k: dict(v) if isinstance(v, Mapping) else v for k, v in doc.items()}
+    for dotted, value in overrides.items():
+        parts = dotted.split(".")
+        if len(parts) < 2 or not all(parts):
+            raise ScenarioError(
+                f"--set {dotted}", "is not a section.key name", "expected e.g. object.mass=50"
+            )
+        section = parts[0]
+        if section not in _SECTIONS:
+            raise ScenarioError(
+                f"--set {dotted}",
+                f"unknown section {section!r}",
+                f"expected one of {list(_SECTIONS)}",
+            )
+        table = out.setdefault(section, {})
+        if not isinstance(table, dict):
+            raise ScenarioError(f"{where}: {section}", "is not a table", "expected a table")
+        for part in parts[1:-1]:
+            table = table.setdefault(part, {})
+            if not isinstance(table, dict):
+                raise ScenarioError(
+                    f"--set {dotted}", f"{part!r} is not a table", "expected a table key"
+                )
+        table[parts[-1]] = value
+    return out
+
+
+def parse_override(text: str) -> tuple[str, object]:
+    """Parse ``KEY=VALUE`` from the command line; VALUE is read as a TOML value, else a string."""
+    if "=" not in text:
+        raise ScenarioError(
+            f"--set {text}", "has no '='", "expected KEY=VALUE, e.g. object.mass=50"
+        )
+    key, raw = (part.strip() for part in text.split("=", 1))
+    if not key or not raw:
+        raise ScenarioError(f"--set {text}", "has an empty key or value", "expected KEY=VALUE")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def scenario_to_dict(scenario: Scenario) -> dict:
+    """The scenario as plain data (for ``summary.json`` and TOML round trips)."""
+
+    def plain(obj):
+        if dataclasses.is_dataclass(obj):
+            return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        if isinstance(obj, Mapping):
+            return {k: plain(v) for k, v in obj.items()}
+        if isinstance(obj, tuple):
+            return list(obj)
+        return obj
+
+    return plain(scenario)
