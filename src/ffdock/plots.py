@@ -1,0 +1,229 @@
+"""PNG figures of a run: the paper's Figs 8-15 and what a reader also needs to trust them.
+
+:func:`plot_all` writes one PNG per figure. Titles carry the paper's figure
+number where the figure reproduces one; axes carry units. Uses matplotlib's
+object API on its own figures (no pyplot state), with the Agg canvas, so it
+runs headless.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from .io import atomic_write_bytes
+
+__all__ = ["FIGURES", "plot_all"]
+
+_ARMS = {"right": 0, "left": 1}
+_COLOURS = {"right": "tab:blue", "left": "tab:red"}
+
+
+def _figure():
+    fig = Figure(figsize=(7.0, 4.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig, fig.add_subplot()
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def _t0_line(ax, result):
+    ax.axvline(result.scenario.trajectory.t0, color="0.6", ls=":", lw=1, label="t0 (grasp → dock)")
+
+
+def _tip_path(result, arm: str, fig_no: int):
+    k = _ARMS[arm]
+    fig, ax = _figure()
+    ax.plot(result.tip_ref[:, k, 0], result.tip_ref[:, k, 1], "k--", lw=1.2, label="reference")
+    ax.plot(result.tip[:, k, 0], result.tip[:, k, 1], color=_COLOURS[arm], lw=1.8, label="actual")
+    ax.plot(*result.tip[0, k], "o", color=_COLOURS[arm], ms=5, label="start")
+    ax.set(
+        xlabel="X tip (m)",
+        ylabel="Y tip (m)",
+        title=f"Fig {fig_no}: reference and actual tip displacement, {arm} arm",
+    )
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def _tip_coordinate(result, arm: str, axis: int, fig_no: int):
+    k, name = _ARMS[arm], "XY"[axis]
+    fig, ax = _figure()
+    ax.plot(result.t, result.tip_ref[:, k, axis], "k--", lw=1.2, label="reference")
+    ax.plot(result.t, result.tip[:, k, axis], color=_COLOURS[arm], lw=1.8, label="actual")
+    _t0_line(ax, result)
+    ax.set(
+        xlabel="time (s)",
+        ylabel=f"{name} tip (m)",
+        title=f"Fig {fig_no}: tip {name} displacement of {arm} arm versus time",
+    )
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def _base_rotation(result):
+    fig, ax = _figure()
+    ax.plot(result.t, np.degrees(result.base[:, 2]), color="0.2", lw=1.8, label="base angle phi")
+    _t0_line(ax, result)
+    ax.set(
+        xlabel="time (s)",
+        ylabel="phi (deg)",
+        title="Fig 14: robot base rotation versus time (no attitude control)",
+    )
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def _event_marks(ax, result, kinds, style):
+    for e in result.events:
+        if e.kind in kinds:
+            ax.axvline(e.t, **style)
+
+
+def _forces(result):
+    fig, ax = _figure()
+    for arm, k in _ARMS.items():
+        ax.plot(
+            result.t,
+            result.force[:, k],
+            color=_COLOURS[arm],
+            lw=1.8,
+            label=f"{arm} gripper ({result.tips[k]})",
+        )
+    ax.axhline(result.F_lim, color="k", ls="--", lw=1, label=f"F_lim = {result.F_lim:g} N")
+    crush = result.scenario.contact.crush_limit
+    ax.axhline(crush, color="tab:purple", ls="-.", lw=1, label=f"crush limit = {crush:g} N")
+    _t0_line(ax, result)
+    lost = [e for e in result.events if e.kind == "grasp_lost"]
+    crushed = [e for e in result.events if e.kind == "crush"]
+    if lost:
+        ax.plot([e.t for e in lost], [0.0] * len(lost), "kx", ms=9, mew=2, label="grasp lost")
+    if crushed:
+        ax.plot(
+            [e.t for e in crushed],
+            [crush] * len(crushed),
+            "v",
+            color="tab:purple",
+            ms=8,
+            label="crush",
+        )
+    ax.set(
+        xlabel="time (s)",
+        ylabel="normal gripping force (N)",
+        title="Fig 15: gripper force generated versus time",
+    )
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    return fig
+
+
+def _gamma(result):
+    fig, ax = _figure()
+    for arm, k in _ARMS.items():
+        ax.plot(
+            result.t, result.gamma[:, k], color=_COLOURS[arm], lw=1.8, label=f"gamma, {arm} arm"
+        )
+    _t0_line(ax, result)
+    _event_marks(ax, result, {"force_control_on"}, {"color": "tab:green", "lw": 0.6, "alpha": 0.6})
+    ax.set(
+        xlabel="time (s)",
+        ylabel="gamma (-)",
+        title="Foundation compensation gain gamma of Eq 14 (green: force control on)",
+    )
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def _momentum(result):
+    fig, ax = _figure()
+    d = result.momentum - result.momentum[0]
+    ax.plot(result.t, d[:, 0], label="p_x - p_x(0) (kg m/s)")
+    ax.plot(result.t, d[:, 1], label="p_y - p_y(0) (kg m/s)")
+    ax.plot(result.t, d[:, 2], label="L_z - L_z(0) (kg m²/s)")
+    drift = result.momentum_drift()
+    ax.set(
+        xlabel="time (s)",
+        ylabel="change of total momentum",
+        title=(
+            f"Momentum of robot + object: drift {drift['linear_rel']:.1e} (linear), "
+            f"{drift['angular_rel']:.1e} (angular) relative"
+        ),
+    )
+    ax.ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def _object_path(result):
+    fig, ax = _figure()
+    ax.plot(result.obj[:, 0], result.obj[:, 1], color="tab:green", lw=1.8, label="object centre")
+    ax.plot(result.base[:, 0], result.base[:, 1], color="0.3", lw=1.5, label="base centre of mass")
+    for arm, k in _ARMS.items():
+        ax.plot(
+            result.tip[:, k, 0],
+            result.tip[:, k, 1],
+            color=_COLOURS[arm],
+            lw=0.8,
+            alpha=0.6,
+            label=f"{arm} tip",
+        )
+    ax.set(xlabel="X (m)", ylabel="Y (m)", title="Object, base and tip paths")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def _friction(result):
+    fig, ax = _figure()
+    ratio = result.friction_ratio
+    for arm, k in _ARMS.items():
+        ax.plot(result.t, ratio[:, k], color=_COLOURS[arm], lw=1.5, label=f"{arm} contact")
+    _t0_line(ax, result)
+    ax.set(
+        xlabel="time (s)",
+        ylabel="|F_t| / F (-)",
+        ylim=(0, None),
+        title="Friction ratio a friction grasp would need (pad force over normal force)",
+    )
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+#: File name -> figure maker. The paper's figures first.
+FIGURES = {
+    "fig08_left_tip_path.png": lambda r: _tip_path(r, "left", 8),
+    "fig09_right_tip_path.png": lambda r: _tip_path(r, "right", 9),
+    "fig10_left_tip_x.png": lambda r: _tip_coordinate(r, "left", 0, 10),
+    "fig11_right_tip_x.png": lambda r: _tip_coordinate(r, "right", 0, 11),
+    "fig12_left_tip_y.png": lambda r: _tip_coordinate(r, "left", 1, 12),
+    "fig13_right_tip_y.png": lambda r: _tip_coordinate(r, "right", 1, 13),
+    "fig14_base_rotation.png": _base_rotation,
+    "fig15_gripper_force.png": _forces,
+    "gamma.png": _gamma,
+    "momentum_drift.png": _momentum,
+    "object_path.png": _object_path,
+    "friction_ratio.png": _friction,
+}
+
+
+def plot_all(result, directory: str | Path) -> list[Path]:
+    """Write every figure of :data:`FIGURES` for ``result`` into ``directory``; return the paths."""
+    directory = Path(directory)
+    if result.t.size < 2:
+        return []
+    return [_save(make(result), directory / name) for name, make in FIGURES.items()]
