@@ -8,7 +8,10 @@ match on it. ``where`` names the file, the key or the parameter field.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable
+
+import numpy as np
 
 __all__ = [
     "FfdockError",
@@ -95,7 +98,8 @@ def check_number(
     where : str
         Name of the field or key, used as the message's first part.
     value : object
-        What was given. ``bool`` is refused (``True`` is not a stiffness).
+        What was given: any real number (Python or NumPy); ``bool`` is refused
+        (``True`` is not a stiffness).
     low, high : float
         Bounds of the accepted interval.
     low_open, high_open : bool
@@ -109,7 +113,7 @@ def check_number(
         ``"<where>: got <value>; expected <interval>"``.
     """
     accepted = "expected " + _interval(low, high, low_open, high_open)
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
         raise cls(where, f"got {value!r} of type {type(value).__name__}", accepted)
     x = float(value)
     if not math.isfinite(x):
@@ -123,8 +127,6 @@ def check_number(
 
 def check_finite_array(where: str, value: Iterable[float], shape: tuple[int, ...]):
     """Return ``value`` as a float array of ``shape`` with finite entries, or raise."""
-    import numpy as np
-
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
