@@ -102,3 +102,13 @@ def test_help_exits_zero(argv, capsys):
         cli.main(argv)
     assert info.value.code == 0
     assert "usage: ffdock" in capsys.readouterr().out
+
+
+def test_readme_python_example_runs(tmp_path, monkeypatch, capsys):
+    # The README's API example is executed as written (from a scratch directory).
+    readme = (ROOT / "README.md").read_text()
+    code = re.search(r"```python\n(.*?)```", readme, flags=re.S).group(1)
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {})
+    assert (tmp_path / "results" / "heavy" / "summary.json").is_file()
+    assert "0.5931" in capsys.readouterr().out
