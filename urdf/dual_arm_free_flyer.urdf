@@ -31,7 +31,7 @@
       <inertia ixx="20" ixy="0" ixz="0" iyy="20" iyz="0" izz="40"/>
     </inertial>
     <visual>
-      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><cylinder radius="0.12" length="0.06"/></geometry>
       <material name="base_grey"/>
     </visual>
