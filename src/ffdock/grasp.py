@@ -142,24 +142,47 @@ def contact_force(
     (px, py), (vx, vy) = tip[0], tip[1]
     (ox, oy, phi), (ovx, ovy, omega) = body[0], body[1]
     nx, ny = side * math.cos(phi), side * math.sin(phi)
+    fx, fy, *rest = _contact_terms(
+        params, px, py, vx, vy, ox, oy, nx, ny, ovx, ovy, omega, half_width, active
+    )
+    return Contact(np.array([fx, fy]), *rest)
+
+
+def _contact_terms(
+    params, px, py, vx, vy, ox, oy, nx, ny, ovx, ovy, omega, half_width, active,
+    minimum=min, maximum=max,
+):  # fmt: skip
+    """The arithmetic of :func:`contact_force`, unpacked; ``(nx, ny)`` is the face's normal.
+
+    On floats it is what the simulator's right-hand side calls; with array
+    arguments and NumPy's ``minimum`` and ``maximum`` it evaluates many samples
+    at once (``active`` must then be given, one bool for all of them).
+
+    Returns
+    -------
+    tuple of float or numpy.ndarray
+        ``(force_x, force_y)`` on the tip, then the other fields of
+        :class:`Contact` in order: normal, tangential, compression,
+        compression_rate, slip, switch.
+    """
     tx, ty = -ny, nx
     rx, ry = px - ox, py - oy
     wx, wy = vx - ovx, vy - ovy  # tip velocity relative to the object's centre
     r_n, r_t = rx * nx + ry * ny, rx * tx + ry * ty
     delta = half_width - r_n
     delta_dot = -(wx * nx + wy * ny) - omega * r_t  # d/dt n = omega t
-    s = r_t
     s_dot = (wx * tx + wy * ty) - omega * r_n  # d/dt t = -omega n
-    switch = contact_switch(params, delta, delta_dot)
+    spring, damped = params.K_g * delta, params.K_g * delta + params.R_g * delta_dot
+    switch = minimum(spring, damped)  # contact_switch
     if active is None:
         active = switch > 0
     if active:
-        normal = max(0.0, params.K_g * delta + params.R_g * delta_dot)
-        tangential = -(params.K_p * s + params.R_p * s_dot)
+        normal = maximum(0.0, damped)
+        tangential = -(params.K_p * r_t + params.R_p * s_dot)
     else:
         normal = tangential = 0.0
-    force = np.array([normal * nx + tangential * tx, normal * ny + tangential * ty])
-    return Contact(force, normal, tangential, delta, delta_dot, s, switch)
+    fx, fy = normal * nx + tangential * tx, normal * ny + tangential * ty
+    return fx, fy, normal, tangential, delta, delta_dot, r_t, switch
 
 
 def object_acceleration(
@@ -176,7 +199,19 @@ def object_acceleration(
     tip_forces : numpy.ndarray
         Forces on the tips (n, 2); the object receives their opposites.
     """
-    force = -tip_forces.sum(axis=0)
-    r = tips - pose[:2]
-    torque = -float(np.sum(r[:, 0] * tip_forces[:, 1] - r[:, 1] * tip_forces[:, 0]))
-    return np.array([force[0] / params.mass, force[1] / params.mass, torque / params.inertia])
+    tips, tip_forces = np.asarray(tips, dtype=float), np.asarray(tip_forces, dtype=float)
+    return np.array(
+        _object_acceleration_terms(
+            params, pose[0], pose[1], tips.reshape(-1).tolist(), tip_forces.reshape(-1).tolist()
+        )
+    )
+
+
+def _object_acceleration_terms(params, ox, oy, tips, tip_forces):
+    """:func:`object_acceleration` on floats: ``tips`` and ``tip_forces`` are flat lists ``[x0, y0, x1, ...]``."""
+    fx = fy = torque = 0.0
+    for i in range(0, len(tips), 2):
+        f_x, f_y = tip_forces[i], tip_forces[i + 1]
+        fx, fy = fx - f_x, fy - f_y
+        torque -= (tips[i] - ox) * f_y - (tips[i + 1] - oy) * f_x
+    return fx / params.mass, fy / params.mass, torque / params.inertia

@@ -1,0 +1,334 @@
+"""ffdock's speed, as ratios to the floor: one bare ``pinocchio.aba`` call on the same robot.
+
+Usage::
+
+    python benchmarks/run.py            # full: about a minute
+    python benchmarks/run.py --quick    # a few seconds, for the test suite
+
+It prints, and writes to ``benchmarks/results.json`` (``--out``), each figure as
+the median of repeated measurements with their min and max, every time ratio
+taken in this process against ``aba`` timed alongside it (blocks of one and of
+the other interleaved, after a warm-up), so that the machine's speed and load
+cancel out:
+
+1. ``rhs``: one right-hand-side evaluation of the paper scenario
+   (``DockingSystem.rhs`` on states near the start, each a new array, so no
+   cache helps) against one ``aba`` call;
+2. ``run``: one full ``paper`` docking run (``simulate`` only) against one
+   ``aba`` call, its real-time factor (simulated seconds per wall second) and
+   its number of right-hand-side evaluations;
+3. ``scaling``: the right-hand side for planar arms of 2, 4, 8, 16 and 32 links
+   each (generated URDFs, same length and mass per arm) against the 2-link one;
+4. ``sweep``: 16 paper runs over the object's mass, on one worker process
+   against two.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+try:
+    import ffdock
+except ImportError:  # a checkout without ffdock installed
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+    import ffdock
+
+import pinocchio as pin
+
+from ffdock.scenario import RobotSpec, load_scenario
+from ffdock.simulate import DockingSystem, simulate
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_OUT = HERE / "results.json"
+LINKS = (2, 4, 8, 16, 32)
+ARM_LENGTH, ARM_MASS = 0.7, 27.44  # m, kg: the paper's arm, l1 + l2 and m1 + m2 (Table II)
+
+
+def summary(values) -> dict:
+    """Median, min and max of a sequence of numbers."""
+    values = [float(v) for v in values]
+    return {"median": statistics.median(values), "min": min(values), "max": max(values)}
+
+
+def paired(block_a, block_b, *, n_a: int, n_b: int, repeats: int, warmup: int = 3):
+    """Interleave ``block_a(n_a)`` and ``block_b(n_b)`` (seconds per call); both series and their ratios."""
+    for _ in range(warmup):
+        block_a(n_a)
+        block_b(n_b)
+    a, b = [], []
+    for _ in range(repeats):
+        a.append(block_a(n_a))
+        b.append(block_b(n_b))
+    return a, b, [x / y for x, y in zip(a, b, strict=True)]
+
+
+class AbaFloor:
+    """One bare ``pinocchio.aba`` call on a system's robot, at a state of that system."""
+
+    def __init__(self, system: DockingSystem, x: np.ndarray, seed: int = 0):
+        model = system.robot.model
+        self.model, self.data = model, model.createData()
+        self.q = system.loop.configuration(x)
+        self.v = np.array(x[system.layout.v])
+        self.tau = np.random.default_rng(seed).standard_normal(model.nv)
+
+    def block(self, n: int) -> float:
+        """Seconds per call over ``n`` back-to-back calls (nothing else in the loop)."""
+        aba, model, data, q, v, tau = pin.aba, self.model, self.data, self.q, self.v, self.tau
+        t0 = time.perf_counter()
+        for _ in range(n):
+            aba(model, data, q, v, tau)
+        return (time.perf_counter() - t0) / n
+
+
+def rhs_states(system: DockingSystem, count: int = 16, seed: int = 1):
+    """A state near the start (at rest, slightly perturbed), its mode, and ``count`` distinct copies."""
+    rng = np.random.default_rng(seed)
+    x = system.initial_state()
+    x = x + 1e-3 * rng.standard_normal(x.size)
+    mode = system.initial_mode(x)
+    return x, mode, [x + 1e-9 * k for k in range(count)]
+
+
+def rhs_block(system: DockingSystem, t: float = 0.5):
+    """``block(n)``: seconds per ``system.rhs`` call over ``n`` calls, each on a new state."""
+    x, mode, states = rhs_states(system)
+    count, rhs = len(states), system.rhs
+
+    def block(n: int) -> float:
+        t0 = time.perf_counter()
+        for i in range(n):
+            rhs(t, states[i % count], mode)
+        return (time.perf_counter() - t0) / n
+
+    return block, x
+
+
+# --------------------------------------------------------------------------- 1. rhs
+
+
+def bench_rhs(repeats: int, block: int) -> dict:
+    system = DockingSystem(load_scenario("paper"))
+    rhs, x = rhs_block(system)
+    aba = AbaFloor(system, x)
+    t_rhs, t_aba, ratio = paired(rhs, aba.block, n_a=block, n_b=10 * block, repeats=repeats)
+    return {
+        "ratio_to_aba": summary(ratio),
+        "rhs_us": summary(1e6 * t for t in t_rhs),
+        "aba_us": summary(1e6 * t for t in t_aba),
+        "repeats": repeats,
+        "calls_per_block": block,
+    }
+
+
+# --------------------------------------------------------------------------- 2. full run
+
+
+def bench_run(repeats: int, aba_block: int) -> dict:
+    scenario = load_scenario("paper")
+    system = DockingSystem(scenario)
+    aba = AbaFloor(system, system.initial_state())
+    simulate(scenario)  # warm-up (imports, caches)
+    walls, abas, nfev = [], [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        result = simulate(scenario)
+        walls.append(time.perf_counter() - t0)
+        nfev.append(result.nfev)
+        abas.append(aba.block(aba_block))
+    t_sim = float(result.t[-1])
+    return {
+        "ratio_to_aba": summary(w / a for w, a in zip(walls, abas, strict=True)),
+        "wall_s": summary(walls),
+        "aba_us": summary(1e6 * a for a in abas),
+        "real_time_factor": summary(t_sim / w for w in walls),
+        "simulated_s": t_sim,
+        "nfev": nfev[-1],
+        "solver": dataclasses.asdict(scenario.solver),
+        "repeats": repeats,
+    }
+
+
+# --------------------------------------------------------------------------- 3. scaling
+
+
+def arm_urdf(n_links: int) -> str:
+    """A URDF of the paper's base with two planar arms of ``n_links`` equal links each.
+
+    Same total length (0.7 m) and mass (27.44 kg) per arm as the paper's robot;
+    each link a uniform rod (centre of mass at its middle, I = m l^2 / 12);
+    revolute joints with limits; the left arm the mirror image of the right one,
+    as in ``urdf/dual_arm_free_flyer.urdf``; tips ``right_tip`` and ``left_tip``.
+    """
+    length, mass = ARM_LENGTH / n_links, ARM_MASS / n_links
+    izz = mass * length**2 / 12.0
+    parts = [
+        '<?xml version="1.0"?>',
+        f'<robot name="dual_arm_{n_links}_links">',
+        '  <link name="world"/>',
+        '  <link name="base"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="200"/>'
+        '<inertia ixx="20" ixy="0" ixz="0" iyy="20" iyz="0" izz="40"/></inertial></link>',
+        '  <joint name="base_joint" type="planar"><parent link="world"/><child link="base"/>'
+        '<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/></joint>',
+    ]
+    for side, x0, yaw, axis in (("right", 0.12, 0.0, 1), ("left", -0.12, math.pi, -1)):
+        parent = "base"
+        for k in range(1, n_links + 1):
+            link = f"{side}_link{k}"
+            origin = f'xyz="{x0} 0 0" rpy="0 0 {yaw!r}"' if k == 1 else f'xyz="{length!r} 0 0"'
+            parts += [
+                f'  <link name="{link}"><inertial><origin xyz="{length / 2!r} 0 0" rpy="0 0 0"/>'
+                f'<mass value="{mass!r}"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="{izz!r}" '
+                f'iyz="0" izz="{izz!r}"/></inertial></link>',
+                f'  <joint name="{side}_j{k}" type="revolute"><parent link="{parent}"/>'
+                f'<child link="{link}"/><origin {origin}/><axis xyz="0 0 {axis}"/>'
+                '<limit lower="-3.14159" upper="3.14159" effort="1000" velocity="10"/></joint>',
+            ]
+            parent = link
+        parts += [
+            f'  <link name="{side}_tip"/>',
+            f'  <joint name="{side}_tip_joint" type="fixed"><parent link="{parent}"/>'
+            f'<child link="{side}_tip"/><origin xyz="{length!r} 0 0" rpy="0 0 0"/></joint>',
+        ]
+    parts.append("</robot>")
+    return "\n".join(parts) + "\n"
+
+
+def arm_scenario(n_links: int, directory: Path):
+    """The paper scenario on the ``n_links`` robot: first joints 30 deg, second 35 deg, rest 0."""
+    path = directory / f"dual_arm_{n_links}.urdf"
+    path.write_text(arm_urdf(n_links))
+    angles = {1: 30.0, 2: 35.0}
+    joints = {
+        f"{side}_j{k}": angles.get(k, 0.0)
+        for side in ("right", "left")
+        for k in range(1, n_links + 1)
+    }
+    paper = load_scenario("paper")
+    return dataclasses.replace(
+        paper,
+        name=f"paper_{n_links}_links",
+        robot=RobotSpec(urdf=str(path), tips=paper.robot.tips),
+        initial=dataclasses.replace(paper.initial, joints_deg=joints),
+    )
+
+
+def bench_scaling(repeats: int, block: int) -> dict:
+    out = {"links": list(LINKS), "ratio_to_2_links": {}, "rhs_us": {}, "nv": {}, "tip_width_m": {}}
+    with tempfile.TemporaryDirectory(prefix="ffdock-bench-") as tmp:
+        systems = {n: DockingSystem(arm_scenario(n, Path(tmp))) for n in LINKS}
+        base, _ = rhs_block(systems[LINKS[0]])
+        for n, system in systems.items():
+            rhs, _ = rhs_block(system)
+            t_n, t_2, ratio = paired(rhs, base, n_a=block, n_b=block, repeats=repeats)
+            out["ratio_to_2_links"][str(n)] = summary(ratio)
+            out["rhs_us"][str(n)] = summary(1e6 * t for t in t_n)
+            out["nv"][str(n)] = system.robot.nv
+            out["tip_width_m"][str(n)] = system.width
+    return out
+
+
+# --------------------------------------------------------------------------- 4. sweep
+
+
+def _sweep_run(mass: float) -> tuple[float, int]:
+    """One paper run with the object's mass, in a worker process."""
+    result = simulate(load_scenario("paper", {"object.mass": mass}))
+    return result.summary()["docking_force"]["right_tip"]["max"], result.nfev
+
+
+def _sweep(masses, workers: int) -> float:
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        list(pool.map(_sweep_run, masses))
+    return time.perf_counter() - t0
+
+
+def bench_sweep(n_runs: int, repeats: int) -> dict:
+    masses = [float(m) for m in np.linspace(5.0, 20.0, n_runs)]
+    one, two = [], []
+    for _ in range(repeats):
+        one.append(_sweep(masses, 1))
+        two.append(_sweep(masses, 2))
+    return {
+        "runs": n_runs,
+        "masses": masses,
+        "speedup_2_vs_1": summary(a / b for a, b in zip(one, two, strict=True)),
+        "wall_1_process_s": summary(one),
+        "wall_2_processes_s": summary(two),
+        "cpu_count": os.cpu_count(),
+        "repeats": repeats,
+    }
+
+
+# --------------------------------------------------------------------------- main
+
+
+def _fmt(s: dict, unit: str = "", digits: int = 1) -> str:
+    return f"{s['median']:.{digits}f}{unit} (min {s['min']:.{digits}f}, max {s['max']:.{digits}f})"
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="few repeats and a small sweep")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="JSON file to write")
+    args = parser.parse_args(argv)
+    q = args.quick
+    results = {
+        "meta": {
+            "quick": q,
+            "python": sys.version.split()[0],
+            "numpy": np.__version__,
+            "pinocchio": pin.__version__,
+            "ffdock": ffdock.__version__ if hasattr(ffdock, "__version__") else "",
+            "machine": platform.machine(),
+            "cpu_count": os.cpu_count(),
+        }
+    }
+    print("ffdock benchmarks" + (" (quick)" if q else ""), flush=True)
+    r = results["rhs"] = bench_rhs(repeats=5 if q else 101, block=100 if q else 300)
+    print(
+        f"1. rhs: {_fmt(r['ratio_to_aba'])} x aba   [rhs {r['rhs_us']['median']:.1f} us,"
+        f" aba {r['aba_us']['median']:.2f} us]",
+        flush=True,
+    )
+    r = results["run"] = bench_run(repeats=2 if q else 9, aba_block=2000 if q else 20000)
+    print(
+        f"2. paper run: {_fmt(r['ratio_to_aba'], digits=0)} x aba   [wall "
+        f"{_fmt(r['wall_s'], ' s', 3)}; real-time factor {_fmt(r['real_time_factor'], '', 1)};"
+        f" {r['nfev']} rhs evaluations]",
+        flush=True,
+    )
+    r = results["scaling"] = bench_scaling(repeats=3 if q else 31, block=20 if q else 100)
+    print("3. rhs for n links per arm, against 2 links:", flush=True)
+    for n in LINKS:
+        s = r["ratio_to_2_links"][str(n)]
+        print(f"     {n:2d} links (nv {r['nv'][str(n)]:2d}): {_fmt(s, ' x', 2)}", flush=True)
+    r = results["sweep"] = bench_sweep(n_runs=4 if q else 16, repeats=1 if q else 3)
+    print(
+        f"4. sweep of {r['runs']} runs: 2 processes {_fmt(r['speedup_2_vs_1'], ' x', 2)} as fast"
+        f" as 1   [1: {r['wall_1_process_s']['median']:.2f} s,"
+        f" 2: {r['wall_2_processes_s']['median']:.2f} s]",
+        flush=True,
+    )
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {args.out}")
+    return results
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,60 @@
+"""The benchmark entry point runs and writes what it promises (no timing is asserted here)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+RUN = Path(__file__).resolve().parents[1] / "benchmarks" / "run.py"
+
+
+def _is_summary(s) -> bool:
+    return (
+        isinstance(s, dict)
+        and set(s) == {"median", "min", "max"}
+        and all(isinstance(v, float) and math.isfinite(v) and v > 0 for v in s.values())
+        and s["min"] <= s["median"] <= s["max"]
+    )
+
+
+def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
+    out = tmp_path / "results.json"
+    proc = subprocess.run(
+        [sys.executable, str(RUN), "--quick", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    for line in ("1. rhs:", "2. paper run:", "3. rhs for n links", "4. sweep of"):
+        assert line in proc.stdout, proc.stdout
+    results = json.loads(out.read_text())
+    assert set(results) == {"meta", "rhs", "run", "scaling", "sweep"}
+    assert results["meta"]["quick"] is True
+
+    rhs = results["rhs"]
+    for key in ("ratio_to_aba", "rhs_us", "aba_us"):
+        assert _is_summary(rhs[key]), (key, rhs[key])
+
+    run = results["run"]
+    for key in ("ratio_to_aba", "wall_s", "aba_us", "real_time_factor"):
+        assert _is_summary(run[key]), (key, run[key])
+    assert isinstance(run["nfev"], int) and run["nfev"] > 0
+    assert run["simulated_s"] == 2.75
+    assert run["solver"]["method"] in ("DOP853", "RK45")
+
+    scaling = results["scaling"]
+    assert scaling["links"] == [2, 4, 8, 16, 32]
+    for n in scaling["links"]:
+        assert _is_summary(scaling["ratio_to_2_links"][str(n)]), n
+        assert _is_summary(scaling["rhs_us"][str(n)]), n
+        assert scaling["nv"][str(n)] == 3 + 2 * n  # planar base + two arms of n joints
+        assert scaling["tip_width_m"][str(n)] > 0.1  # the generated arms start apart
+
+    sweep = results["sweep"]
+    assert sweep["runs"] == len(sweep["masses"]) >= 2
+    for key in ("speedup_2_vs_1", "wall_1_process_s", "wall_2_processes_s"):
+        assert _is_summary(sweep[key]), (key, sweep[key])
