@@ -7,7 +7,14 @@ the tip-object contact (:mod:`ffdock.grasp`), the paper's scenario
 """
 
 from .dynamics import Robot, load_robot
-from .errors import FfdockError, InputError, ModelError, ScenarioError, SimulationError
+from .errors import (
+    FfdockError,
+    InputError,
+    ModelError,
+    ScenarioError,
+    SimulationError,
+    SimulationInterrupted,
+)
 
 __all__ = [
     "FfdockError",
@@ -16,6 +23,7 @@ __all__ = [
     "Robot",
     "ScenarioError",
     "SimulationError",
+    "SimulationInterrupted",
     "load_robot",
 ]
 

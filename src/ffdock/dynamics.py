@@ -234,9 +234,16 @@ def load_robot(
     if root not in _ROOTS:
         raise InputError("root", f"got {root!r}", f"expected one of {sorted(_ROOTS)}")
     path = Path(path) if path is not None else data_path("urdf", "dual_arm_free_flyer.urdf")
-    if not path.is_file():
-        raise ModelError(str(path), "no such file", "expected the path of a URDF file")
-    _check_urdf_text(path)
+    try:
+        if not path.is_file():
+            raise ModelError(str(path), "no such file", "expected the path of a URDF file")
+        _check_urdf_text(path)
+    except OSError as exc:  # unreadable, a name too long, ...
+        raise ModelError(
+            str(path)[:200],
+            f"cannot be read ({exc.strerror or exc})",
+            "expected a readable URDF file",
+        ) from None
     try:
         model = pin.buildModelFromUrdf(str(path))
     except (ValueError, RuntimeError) as exc:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import reprlib
 from collections.abc import Iterable
 
 import numpy as np
@@ -19,9 +20,11 @@ __all__ = [
     "ModelError",
     "ScenarioError",
     "SimulationError",
+    "SimulationInterrupted",
     "check_finite_array",
     "check_number",
     "input_error",
+    "show",
 ]
 
 
@@ -62,6 +65,21 @@ class SimulationError(FfdockError, RuntimeError):
     def __init__(self, t: float, reason: str, partial: object | None = None):
         self.t, self.reason, self.partial = float(t), reason, partial
         super().__init__(f"simulation failed at t = {self.t:.6g} s: {reason}")
+
+
+class SimulationInterrupted(SimulationError):
+    """A simulation stopped by the user (Ctrl-C, SIGINT); ``partial`` holds what was computed."""
+
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 60
+_REPR.maxlong = 40
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = 6
+
+
+def show(value: object) -> str:
+    """``repr(value)`` cut to a readable length, on one line (for error messages)."""
+    return _REPR.repr(value).replace("\n", "\\n")
 
 
 def input_error(where: str, wrong: str, accepted: str, cls: type[InputError] = InputError):
@@ -114,14 +132,17 @@ def check_number(
     """
     accepted = "expected " + _interval(low, high, low_open, high_open)
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
-        raise cls(where, f"got {value!r} of type {type(value).__name__}", accepted)
-    x = float(value)
+        raise cls(where, f"got {show(value)} of type {type(value).__name__}", accepted)
+    try:
+        x = float(value)
+    except OverflowError:  # an integer beyond the float range (TOML integers have any size)
+        raise cls(where, f"got {show(value)}, too large for a float", accepted) from None
     if not math.isfinite(x):
-        raise cls(where, f"got {value!r}", accepted)
+        raise cls(where, f"got {show(value)}", accepted)
     below = x <= low if low_open else x < low
     above = x >= high if high_open else x > high
     if below or above:
-        raise cls(where, f"got {value!r}", accepted)
+        raise cls(where, f"got {show(value)}", accepted)
     return x
 
 

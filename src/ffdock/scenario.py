@@ -13,7 +13,7 @@ the dataclasses::
     [object]      mass, inertia                          (ffdock.grasp)
     [contact]     K_g, R_g, K_p, R_p, crush_limit        (ffdock.grasp)
     [trajectory]  t0, t_end, A, R
-    [solver]      method, rtol, atol, sample_dt, max_events
+    [solver]      method, rtol, atol, sample_dt, max_events, max_nfev
 
 Every key is optional (the default is the ``paper`` scenario's value); an
 unknown key, a wrong type or an out-of-range value raises
@@ -23,7 +23,9 @@ unknown key, a wrong type or an out-of-range value raises
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
+import re
 import tomllib
 import typing
 from collections.abc import Mapping
@@ -32,7 +34,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from .dynamics import data_path
-from .errors import InputError, ScenarioError, check_number
+from .errors import InputError, ScenarioError, check_number, show
 from .grasp import ContactParams, ObjectParams
 from .impedance import AdaptiveGainParams, ControllerParams, FoundationParams
 
@@ -71,8 +73,19 @@ class RobotSpec:
     def __post_init__(self):
         if len(self.tips) != 2 or len(set(self.tips)) != 2:
             raise InputError(
-                "robot.tips", f"got {list(self.tips)}", "expected two distinct frame names"
+                "robot.tips", f"got {show(list(self.tips))}", "expected two distinct frame names"
             )
+        if self.urdf:
+            # Existence is checked when the robot is loaded; refuse here what no file
+            # system accepts as a path, so that loading fails with a message too.
+            try:
+                Path(self.urdf).is_file()
+            except (OSError, ValueError) as exc:
+                raise InputError(
+                    "robot.urdf",
+                    f"{show(self.urdf)} is not a usable path ({exc})",
+                    "expected the path of a URDF file, or empty for the paper's robot",
+                ) from None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -135,14 +148,20 @@ class SolverSettings:
 
     method: str = "DOP853"
     """Integration method, one of DOP853, RK45, RK23, Radau, BDF, LSODA."""
-    rtol: float = 1e-9
-    """Relative tolerance."""
-    atol: float = 1e-12
+    rtol: float = 1e-8
+    """Relative tolerance. With ``atol``: of the pairs tried (rtol 1e-9 to 1e-7, atol
+    1e-12 to 1e-8), the one with the fewest right-hand-side evaluations that keeps the
+    paper run's momentum drift below 1e-8 with margin (about 4e-9) and shrinking tenfold
+    when rtol is tightened a hundredfold."""
+    atol: float = 1e-10
     """Absolute tolerance (state in SI units)."""
     sample_dt: float = 1e-3
     """Output sampling period, s (dense output)."""
     max_events: int = 1000
     """Most solver events (restarts) allowed before the run is declared chattering."""
+    max_nfev: int = 200_000
+    """Most right-hand-side evaluations allowed before the run is declared a step-size
+    collapse (the paper run needs about 1500): stiff gains make an explicit method crawl."""
 
     def __post_init__(self):
         if self.method not in _METHODS:
@@ -152,16 +171,12 @@ class SolverSettings:
         check_number("solver.rtol", self.rtol, low=1e-14, high=1e-2)
         check_number("solver.atol", self.atol, low=0.0, high=1.0, low_open=True)
         check_number("solver.sample_dt", self.sample_dt, low=1e-6, high=1.0)
-        if (
-            isinstance(self.max_events, bool)
-            or not isinstance(self.max_events, int)
-            or not (1 <= self.max_events <= 1_000_000)
-        ):
-            raise InputError(
-                "solver.max_events",
-                f"got {self.max_events!r}",
-                "expected an integer in [1, 1000000]",
-            )
+        for name, high in (("max_events", 1_000_000), ("max_nfev", 1_000_000_000)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not (1 <= value <= high):
+                raise InputError(
+                    f"solver.{name}", f"got {show(value)}", f"expected an integer in [1, {high}]"
+                )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -182,6 +197,8 @@ class Scenario:
 
 
 _SECTIONS = {f.name: f for f in dataclasses.fields(Scenario) if f.name != "name"}
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+_DOTTED_KEY = re.compile(r"[A-Za-z0-9_.=-]+")
 
 
 def _section_types(cls) -> dict[str, object]:
@@ -189,38 +206,56 @@ def _section_types(cls) -> dict[str, object]:
     return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
 
 
+def _key(name: object) -> str:
+    """A key as it would be written in TOML: bare if it can be, else quoted (one line)."""
+    text = str(name)
+    return text if _BARE_KEY.fullmatch(text) else json.dumps(text)
+
+
+def _dotted(text: object) -> str:
+    """An override's key as typed, quoted if it holds more than key characters (one line)."""
+    text = str(text)
+    return text if _DOTTED_KEY.fullmatch(text) else json.dumps(text)
+
+
+def _as_float(where: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ScenarioError(
+            where, f"got {show(value)} of type {type(value).__name__}", "expected a number"
+        )
+    try:
+        return float(value)
+    except OverflowError:  # tomllib reads integers of any size
+        raise ScenarioError(
+            where, f"got {show(value)}, too large for a float", "expected a number"
+        ) from None
+
+
 def _expect_type(where: str, value: object, hint: object) -> object:
     """Check a TOML value against a field's annotation; return it converted."""
     origin = typing.get_origin(hint)
     if hint is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ScenarioError(
-                where, f"got {value!r} of type {type(value).__name__}", "expected a number"
-            )
-        return float(value)
+        return _as_float(where, value)
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ScenarioError(
-                where, f"got {value!r} of type {type(value).__name__}", "expected an integer"
+                where, f"got {show(value)} of type {type(value).__name__}", "expected an integer"
             )
         return value
     if hint is str:
         if not isinstance(value, str):
             raise ScenarioError(
-                where, f"got {value!r} of type {type(value).__name__}", "expected a string"
+                where, f"got {show(value)} of type {type(value).__name__}", "expected a string"
             )
         return value
     if origin is tuple:
         if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
-            raise ScenarioError(where, f"got {value!r}", "expected a list of strings")
+            raise ScenarioError(where, f"got {show(value)}", "expected a list of strings")
         return tuple(value)
     if origin is Mapping or hint is Mapping:
         if not isinstance(value, Mapping):
-            raise ScenarioError(where, f"got {value!r}", "expected a table of name = number")
-        for key, item in value.items():
-            if isinstance(item, bool) or not isinstance(item, int | float):
-                raise ScenarioError(f"{where}.{key}", f"got {item!r}", "expected a number")
-        return {k: float(v) for k, v in value.items()}
+            raise ScenarioError(where, f"got {show(value)}", "expected a table of name = number")
+        return {k: _as_float(f"{where}.{_key(k)}", v) for k, v in value.items()}
     raise AssertionError(f"unhandled annotation {hint!r}")  # a programming error, not user input
 
 
@@ -252,28 +287,45 @@ def scenario_from_dict(
             continue
         if key not in _SECTIONS:
             raise ScenarioError(
-                f"{where}: {key}", "unknown key", f"expected one of {['name', *_SECTIONS]}"
+                f"{where}: {_key(key)}",
+                "unknown key",
+                f"expected one of {['name', *_SECTIONS]}",
             )
         cls = _SECTIONS[key].default_factory().__class__
         if not isinstance(value, Mapping):
-            raise ScenarioError(f"{where}: {key}", f"got {value!r}", "expected a table")
+            raise ScenarioError(f"{where}: {key}", f"got {show(value)}", "expected a table")
         types = _section_types(cls)
         fields_in: dict[str, object] = {}
         for fname, fvalue in value.items():
             if fname not in types:
                 raise ScenarioError(
-                    f"{where}: {key}.{fname}", "unknown key", f"expected one of {list(types)}"
+                    f"{where}: {key}.{_key(fname)}",
+                    "unknown key",
+                    f"expected one of {list(types)}",
                 )
             fields_in[fname] = _expect_type(f"{where}: {key}.{fname}", fvalue, types[fname])
         if key == "robot" and fields_in.get("urdf") and base_dir is not None:
             path = Path(str(fields_in["urdf"]))
             fields_in["urdf"] = str(path if path.is_absolute() else base_dir / path)
+        if key == "adaptive":
+            _check_force_limit(f"{where}: adaptive.F_lim", fields_in.get("F_lim"))
         try:
             kwargs[key] = cls(**fields_in)
         except InputError as exc:
             field_name = exc.where.split(".", 1)[1] if "." in exc.where else exc.where
             raise ScenarioError(f"{where}: {key}.{field_name}", exc.wrong, exc.accepted) from None
     return Scenario(**kwargs)
+
+
+def _check_force_limit(where: str, value: object) -> None:
+    """F_lim is a magnitude: say so when a signed value (Table II's -40 N) is given."""
+    if isinstance(value, float) and math.isfinite(value) and value < 0:
+        raise ScenarioError(
+            where,
+            f"got {value!r} N, a signed force",
+            "expected the magnitude of the force limit, a number > 0 N; both arms use it "
+            "(Table II's -40 N for the left arm is the same limit pointing the other way)",
+        )
 
 
 def _resolve(path_or_name: str | Path) -> Path:
@@ -296,15 +348,28 @@ def load_scenario(
         ``{"section.key": value}`` applied on top of the file, validated the same way.
     """
     path = _resolve(path_or_name)
-    if not path.is_file():
-        raise ScenarioError(
-            str(path_or_name),
-            "no such file",
-            f"expected a TOML scenario file or one of {list(BUILTIN)}",
-        )
+    accepted = f"expected a TOML scenario file or one of {list(BUILTIN)}"
     try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        exists = path.is_file()
+    except (OSError, ValueError) as exc:  # a NUL byte, a name too long for the file system
+        raise ScenarioError(
+            show(str(path_or_name)), f"is not a usable path ({exc})", accepted
+        ) from None
+    if not exists:
+        raise ScenarioError(str(path_or_name), "no such file", accepted)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(
+            str(path), f"is not valid TOML ({exc})", "expected a TOML document in UTF-8"
+        ) from None
+    except OSError as exc:
+        raise ScenarioError(
+            str(path), f"cannot be read ({exc.strerror or exc})", "expected a readable file"
+        ) from None
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(
             str(path), f"is not valid TOML ({exc})", "expected a TOML document"
         ) from None
@@ -319,15 +384,21 @@ def apply_overrides(
     """Return a copy of ``doc`` with ``{"section.key": value}`` entries set (validated later)."""
     out = {k: dict(v) if isinstance(v, Mapping) else v for k, v in doc.items()}
     for dotted, value in overrides.items():
+        if not isinstance(dotted, str):
+            raise ScenarioError(
+                f"{where} {show(dotted)}", "is not a section.key name", "expected e.g. object.mass"
+            )
         parts = dotted.split(".")
         if len(parts) < 2 or not all(parts):
             raise ScenarioError(
-                f"--set {dotted}", "is not a section.key name", "expected e.g. object.mass=50"
+                f"--set {_dotted(dotted)}",
+                "is not a section.key name",
+                "expected e.g. object.mass=50",
             )
         section = parts[0]
         if section not in _SECTIONS:
             raise ScenarioError(
-                f"--set {dotted}",
+                f"--set {_dotted(dotted)}",
                 f"unknown section {section!r}",
                 f"expected one of {list(_SECTIONS)}",
             )
@@ -338,7 +409,7 @@ def apply_overrides(
             table = table.setdefault(part, {})
             if not isinstance(table, dict):
                 raise ScenarioError(
-                    f"--set {dotted}", f"{part!r} is not a table", "expected a table key"
+                    f"--set {_dotted(dotted)}", f"{part!r} is not a table", "expected a table key"
                 )
         table[parts[-1]] = value
     return out
@@ -348,11 +419,13 @@ def parse_override(text: str) -> tuple[str, object]:
     """Parse ``KEY=VALUE`` from the command line; VALUE is read as a TOML value, else a string."""
     if "=" not in text:
         raise ScenarioError(
-            f"--set {text}", "has no '='", "expected KEY=VALUE, e.g. object.mass=50"
+            f"--set {_dotted(text)}", "has no '='", "expected KEY=VALUE, e.g. object.mass=50"
         )
     key, raw = (part.strip() for part in text.split("=", 1))
     if not key or not raw:
-        raise ScenarioError(f"--set {text}", "has an empty key or value", "expected KEY=VALUE")
+        raise ScenarioError(
+            f"--set {_dotted(text)}", "has an empty key or value", "expected KEY=VALUE"
+        )
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:

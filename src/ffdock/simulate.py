@@ -33,6 +33,7 @@ crosses the crush limit.
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import time
@@ -42,11 +43,12 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 from scipy.integrate import solve_ivp
 
 from . import dynamics as dy
-from .errors import InputError, SimulationError
-from .grasp import contact_force, object_acceleration
+from .errors import InputError, SimulationError, SimulationInterrupted
+from .grasp import Contact, _contact_terms, _object_acceleration_terms, contact_force
 from .impedance import ClosedLoop, gamma, y_rate
 from .io import atomic_write_bytes, atomic_write_text
 from .scenario import Scenario, scenario_to_dict
@@ -84,6 +86,18 @@ PHASES = ("grasp", "dock")
 
 #: A velocity (m/s or rad/s) above which the run is declared diverged.
 V_RUNAWAY = 1e3
+
+_ZEROS4 = [0.0] * 4
+#: Positions in the tuples of :func:`ffdock.grasp._contact_terms`.
+_NORMAL, _SWITCH = 2, 7
+
+
+class _BudgetExhausted(Exception):
+    """The right-hand-side evaluation budget ran out (a step-size collapse)."""
+
+    def __init__(self, t: float):
+        super().__init__(t)
+        self.t = t
 
 
 class Event(NamedTuple):
@@ -176,20 +190,29 @@ class DockingSystem:
         self.squeeze = np.array([-self.axis, self.axis])
         self.loop = ClosedLoop(self.robot, sc.controller, sc.foundation, normals=self.squeeze)
         self.layout = StateLayout.for_loop(self.loop)
+        self._obj = self.layout.obj_pose.start  # object pose, velocity, then Y: contiguous
+        assert self.layout.obj_vel.start == self._obj + 3 and self.layout.y.start == self._obj + 6
         self.sides = (1, -1)
         self.nfev = 0
+        self._max_nfev = sc.solver.max_nfev
         self._cache_key = None
+        self._grasp_v_ref = (sc.trajectory.A * self.squeeze).reshape(-1).tolist()
 
     # ------------------------------------------------------------------ references
     def reference(self, t: float, phase: int) -> tuple[np.ndarray, np.ndarray]:
         """Reference tip velocities (2, 2) m/s and accelerations (2, 2) m/s^2 (Eqs 16-19)."""
-        tr = self.scenario.trajectory
+        v, a = self._reference_values(t, phase)
+        return np.reshape(v, (2, 2)), np.reshape(a, (2, 2))
+
+    def _reference_values(self, t: float, phase: int) -> tuple[list, list]:
+        """:meth:`reference` as flat lists of floats ``[x_0, y_0, x_1, y_1]`` (do not modify them)."""
         if phase == 0:
-            return tr.A * self.squeeze, np.zeros((2, 2))
+            return self._grasp_v_ref, _ZEROS4
+        tr = self.scenario.trajectory
         w, tau = tr.omega, t - tr.t0
-        v = tr.R * np.array([math.cos(w * tau), math.sin(w * tau)])
-        a = tr.R * w * np.array([-math.sin(w * tau), math.cos(w * tau)])
-        return np.array([v, v]), np.array([a, a])
+        c, s = math.cos(w * tau), math.sin(w * tau)
+        Rw = tr.R * w
+        return [tr.R * c, tr.R * s] * 2, [Rw * -s, Rw * c] * 2
 
     def reference_position(self, t: np.ndarray) -> np.ndarray:
         """Reference tip positions (N, 2, 2) m: the integral of :meth:`reference` from the initial tips."""
@@ -212,42 +235,85 @@ class DockingSystem:
 
     # ------------------------------------------------------------------ physics
     def contacts(self, t: float, x: np.ndarray, mode: Mode):
-        """Kinematics and both contacts at ``(t, x)``; cached for the solver's event calls."""
+        """Kinematics at ``(t, x)``: tip positions and velocities (2, 2) and both :class:`Contact`."""
+        pos, vel, cs, _ = self._contact_values(t, x, mode)
+        contacts = [Contact(np.array(c[:2]), *c[2:]) for c in cs]
+        return np.reshape(pos, (2, 2)), np.reshape(vel, (2, 2)), contacts
+
+    def _contact_values(self, t: float, x: np.ndarray, mode: Mode, dynamics: bool = False):
+        """Tips (flat lists) and both contacts as ``_contact_terms`` tuples, at ``(t, x)``.
+
+        Runs the closed loop's kinematics: all of it with ``dynamics`` (the
+        right-hand side), only the tips otherwise (the event functions, which
+        the solver also calls on many states of its own while it locates an
+        event). Cached on ``(x, t, mode)``, ``x`` by identity: the solver calls
+        the event functions on the array it has just evaluated the right-hand
+        side on.
+        """
         key = self._cache_key
-        if key is not None and key[0] is x and key[1] == t and key[2] == mode:
+        if (
+            key is not None
+            and key[0] is x
+            and key[1] == t
+            and key[2] == mode
+            and (key[3] or not dynamics)
+        ):
             return self._cache
-        pos, vel = self.loop.kinematics(x)
-        lay, cp = self.layout, self.scenario.contact
-        body = (x[lay.obj_pose], x[lay.obj_vel])
-        half = 0.5 * self.width
-        cs = [
-            contact_force(cp, (pos[k], vel[k]), body, half, self.sides[k], mode.contact[k])
-            for k in range(2)
-        ]
-        self._cache_key, self._cache = (x, t, mode), (pos, vel, cs)
+        loop, cp, o = self.loop, self.scenario.contact, self._obj
+        xs = x.tolist()
+        if dynamics:
+            loop._update(x, xs)
+        else:
+            loop._update_tips(x, xs)
+        pos, vel = loop._pos, loop._vel
+        ox, oy, phi, ovx, ovy, omega = xs[o : o + 6]
+        c, s, half = math.cos(phi), math.sin(phi), 0.5 * self.width
+        cs = []
+        for k, side in enumerate(self.sides):
+            i = 2 * k
+            cs.append(
+                _contact_terms(
+                    cp,
+                    pos[i],
+                    pos[i + 1],
+                    vel[i],
+                    vel[i + 1],
+                    ox,
+                    oy,
+                    side * c,
+                    side * s,
+                    ovx,
+                    ovy,
+                    omega,
+                    half,
+                    mode.contact[k],
+                )
+            )
+        self._cache_key, self._cache = (x, t, mode, dynamics), (pos, vel, cs, xs)
         return self._cache
 
     def rhs(self, t: float, x: np.ndarray, mode: Mode) -> np.ndarray:
-        """Time derivative of the whole state with the modes held."""
+        """Time derivative of the whole state with the modes held.
+
+        Raises :class:`_BudgetExhausted` past ``solver.max_nfev`` evaluations.
+        """
         self.nfev += 1
-        lay, ap = self.layout, self.scenario.adaptive
-        pos, _vel, cs = self.contacts(t, x, mode)
-        forces = np.array([cs[0].force, cs[1].force])
-        ys = x[lay.y]
-        gammas = (
-            gamma(ap, cs[0].normal, ys[0], mode.swi[0]),
-            gamma(ap, cs[1].normal, ys[1], mode.swi[1]),
-        )
-        v_ref, a_ref = self.reference(t, mode.phase)
-        dx = np.empty(lay.size)
-        dx[lay.loop] = self.loop.derivative(x, v_ref, a_ref, gammas, forces)
-        dx[lay.obj_pose] = x[lay.obj_vel]
-        dx[lay.obj_vel] = object_acceleration(self.scenario.object, x[lay.obj_pose], pos, forces)
-        dx[lay.y] = (
-            y_rate(ap, cs[0].normal, ys[0], mode.swi[0]),
-            y_rate(ap, cs[1].normal, ys[1], mode.swi[1]),
-        )
-        return dx
+        if self.nfev > self._max_nfev:
+            raise _BudgetExhausted(t)
+        ap, loop, o = self.scenario.adaptive, self.loop, self._obj
+        pos, _vel, (c0, c1), xs = self._contact_values(t, x, mode, dynamics=True)
+        if loop._x is not x:  # the contacts came from the cache, the loop was used elsewhere
+            loop._update(x, xs)
+        # Contact tuples: force_x, force_y, normal, ...
+        forces = [c0[0], c0[1], c1[0], c1[1]]
+        (s0, s1), y0, y1 = mode.swi, xs[o + 6], xs[o + 7]
+        gammas = [gamma(ap, c0[2], y0, s0), gamma(ap, c1[2], y1, s1)]
+        v_ref, a_ref = self._reference_values(t, mode.phase)
+        dx, _y, _e = loop._evaluate(xs, v_ref, a_ref, gammas, forces)
+        dx += xs[o + 3 : o + 6]  # object pose rate
+        dx += _object_acceleration_terms(self.scenario.object, xs[o], xs[o + 1], pos, forces)
+        dx += (y_rate(ap, c0[2], y0, s0), y_rate(ap, c1[2], y1, s1))
+        return np.array(dx)
 
     def events(self, mode: Mode):
         """Solver event functions for a piece in ``mode``, and what each one means."""
@@ -256,21 +322,21 @@ class DockingSystem:
         for k in range(2):
 
             def force(t, x, k=k):
-                return self.contacts(t, x, mode)[2][k].normal - ap.F_lim
+                return self._contact_values(t, x, mode)[2][k][_NORMAL] - ap.F_lim
 
             force.terminal, force.direction = True, (-1.0 if mode.swi[k] else 1.0)
             evs.append(force)
             meaning.append(("swi", k))
 
             def touch(t, x, k=k):
-                return self.contacts(t, x, mode)[2][k].switch
+                return self._contact_values(t, x, mode)[2][k][_SWITCH]
 
             touch.terminal, touch.direction = True, (-1.0 if mode.contact[k] else 1.0)
             evs.append(touch)
             meaning.append(("contact", k))
 
             def crush(t, x, k=k):
-                return self.contacts(t, x, mode)[2][k].normal - cp.crush_limit
+                return self._contact_values(t, x, mode)[2][k][_NORMAL] - cp.crush_limit
 
             crush.terminal, crush.direction = False, 1.0
             evs.append(crush)
@@ -545,30 +611,65 @@ class _Recorder:
 
 
 def _derived(system: DockingSystem, t: np.ndarray, X: np.ndarray, modes: list[Mode]):
-    """Per-sample diagnostics from states (tips, forces, gamma, momentum)."""
+    """Per-sample diagnostics from states (tips, forces, gamma, momentum).
+
+    The robot's tips and momentum come from Pinocchio sample by sample
+    (:func:`_robot_samples`); the contacts and gamma are evaluated with NumPy
+    once per run of samples that share a mode.
+    """
     lay, robot, ap = system.layout, system.robot, system.scenario.adaptive
-    op = system.scenario.object
+    op, cp = system.scenario.object, system.scenario.contact
     n = t.size
-    data = robot.data()
+    qm, v = X[:, lay.qm], X[:, lay.v]
     q = np.empty((n, robot.nq))
-    tip = np.empty((n, 2, 2))
+    q[:, 0:2], q[:, 2], q[:, 3], q[:, 4:] = (
+        qm[:, 0:2],
+        np.cos(qm[:, 2]),
+        np.sin(qm[:, 2]),
+        qm[:, 3:],
+    )
+    tip, tip_vel, mom_robot = _robot_samples(robot, q, v)
+    (ox, oy, ophi), (vx, vy, w) = X[:, lay.obj_pose].T, X[:, lay.obj_vel].T
     force, tang, comp, gam = (np.empty((n, 2)) for _ in range(4))
-    mom = np.empty((n, 3))
-    mom_obj = np.empty((n, 3))
-    for i in range(n):
-        x, mode = X[i], modes[i]
-        pos, _vel, cs = system.contacts(t[i], x, mode)
-        q[i] = system.loop.configuration(x)
-        tip[i] = pos
+    half = 0.5 * system.width
+    start = 0
+    for mode, run in itertools.groupby(modes):
+        s = slice(start, start + len(list(run)))
+        start = s.stop
         for k in range(2):
-            force[i, k], tang[i, k], comp[i, k] = cs[k].normal, cs[k].tangential, cs[k].compression
-            gam[i, k] = gamma(ap, cs[k].normal, x[lay.y][k], mode.swi[k])
-        p, L = dy.momentum(robot, data, q[i], x[lay.v])
-        (ox, oy, _), (vx, vy, w) = x[lay.obj_pose], x[lay.obj_vel]
-        po = np.array([op.mass * vx, op.mass * vy, op.inertia * w + op.mass * (ox * vy - oy * vx)])
-        mom_obj[i] = po
-        mom[i] = [p[0] + po[0], p[1] + po[1], L[2] + po[2]]
-    return q, tip, force, tang, comp, gam, mom, mom_obj
+            side = system.sides[k]
+            (_, _, normal, tangential, delta, *_) = _contact_terms(
+                cp, tip[s, k, 0], tip[s, k, 1], tip_vel[s, k, 0], tip_vel[s, k, 1], ox[s], oy[s],
+                side * np.cos(ophi[s]), side * np.sin(ophi[s]), vx[s], vy[s], w[s], half,
+                mode.contact[k], minimum=np.minimum, maximum=np.maximum,
+            )  # fmt: skip
+            force[s, k], tang[s, k], comp[s, k] = normal, tangential, delta
+            gam[s, k] = gamma(ap, force[s, k], X[s, lay.y.start + k], mode.swi[k])
+    mom_obj = np.stack(
+        [op.mass * vx, op.mass * vy, op.inertia * w + op.mass * (ox * vy - oy * vx)], axis=-1
+    )
+    return q, tip, force, tang, comp, gam, mom_robot + mom_obj, mom_obj
+
+
+def _robot_samples(robot: dy.Robot, q: np.ndarray, v: np.ndarray):
+    """Tip positions and velocities (n, n_tips, 2) and momentum ``(p_x, p_y, L_z)`` (n, 3).
+
+    One Pinocchio forward-kinematics pass per sample, then the tips' placements
+    and velocities and the centroidal momentum from that pass; ``L_z`` is shifted
+    from the centre of mass to the world origin, as :func:`ffdock.dynamics.momentum` does.
+    """
+    n, model, data = q.shape[0], robot.model, robot.data()
+    tip, tip_vel, mom = np.empty((n, 2, 2)), np.empty((n, 2, 2)), np.empty((n, 3))
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for i in range(n):
+        pin.forwardKinematics(model, data, q[i], v[i])
+        for k, f in enumerate(robot.tip_frames):
+            tip[i, k] = pin.updateFramePlacement(model, data, f).translation[:2]
+            tip_vel[i, k] = pin.getFrameVelocity(model, data, f, lwa).linear[:2]
+        h = pin.computeCentroidalMomentum(model, data)
+        p, c = h.linear, data.com[0]
+        mom[i] = p[0], p[1], h.angular[2] + c[0] * p[1] - c[1] * p[0]
+    return tip, tip_vel, mom
 
 
 def _build_result(system, rec: _Recorder, events, status, message, t_fail, nfev, n_pieces, t_start):
@@ -612,6 +713,26 @@ def _build_result(system, rec: _Recorder, events, status, message, t_fail, nfev,
     )
 
 
+#: An event function this close to zero (N) where a piece stops switches there too.
+_SIMULTANEOUS = 1e-9
+
+
+def _fired(sol, i: int, t_new: float, event, kind: str, x_new, switched_at: dict, k: int) -> bool:
+    """Whether terminal event ``i`` (of ``kind``, arm ``k``) happened where the piece ``sol`` stopped.
+
+    Either the solver found it at ``t_new``, or it is a mode switch whose function is
+    past zero there or within ``_SIMULTANEOUS`` of it: it crosses with the event that
+    stopped the piece, to round-off (two arms reaching F_lim together), and the
+    solver reports events only up to the first terminal one. A switch made at
+    ``t_new`` already (its function is then zero to round-off) does not count again.
+    """
+    if sol.t_events[i].size and float(sol.t_events[i][-1]) == t_new:
+        return True
+    if kind not in ("swi", "contact") or switched_at.get((kind, k)) == t_new:
+        return False
+    return event(t_new, x_new) * event.direction > -_SIMULTANEOUS
+
+
 def simulate(scenario: Scenario, *, progress=None) -> Result:
     """Run the grasp and docking manoeuvre of ``scenario``.
 
@@ -629,9 +750,12 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
     Raises
     ------
     SimulationError
-        The solver failed, the state diverged, or the modes chattered. Its
-        ``partial`` attribute is the :class:`Result` computed up to ``t``
-        (``status == "failed"``).
+        The solver failed, the step size collapsed (``solver.max_nfev``), the
+        state diverged, or the modes chattered. Its ``partial`` attribute is the
+        :class:`Result` computed up to ``t`` (``status == "failed"``).
+    SimulationInterrupted
+        Ctrl-C (KeyboardInterrupt) during the integration; ``partial`` holds the
+        pieces completed before it.
     """
     t_start = time.perf_counter()
     system = DockingSystem(scenario)
@@ -645,6 +769,7 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
     t = 0.0
     events: list[Event] = []
     grasped = [False, False]
+    switched_at: dict[tuple[str, int], float] = {}  # when each mode last switched
     nfev = n_pieces = 0
     names = system.robot.tips
 
@@ -676,6 +801,26 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
                     )
             except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
                 fail(t, f"the right-hand side could not be evaluated ({exc})")
+            except _BudgetExhausted as exc:
+                fail(
+                    t,
+                    f"step size collapsed: {sv.max_nfev} right-hand-side evaluations reached "
+                    f"only t = {exc.t:.6g} s (the gains make the system too stiff for "
+                    f'{sv.method}; try solver.method = "Radau" or softer gains)',
+                )
+            except KeyboardInterrupt:
+                result = _build_result(
+                    system,
+                    rec,
+                    events,
+                    "failed",
+                    "interrupted by the user",
+                    t,
+                    nfev,
+                    n_pieces,
+                    t_start,
+                )
+                raise SimulationInterrupted(t, "interrupted by the user", result) from None
             n_pieces += 1
             nfev += sol.nfev
             t_new = float(sol.t[-1])
@@ -693,10 +838,11 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
             if sol.status == 1:
                 swi, contact = list(mode.swi), list(mode.contact)
                 for i, (kind, k) in enumerate(meaning):
-                    if not sol.t_events[i].size or kind == "crush":
+                    if kind == "crush" or not _fired(
+                        sol, i, t_new, evs[i], kind, x_new, switched_at, k
+                    ):
                         continue
-                    if float(sol.t_events[i][-1]) != t_new:
-                        continue
+                    switched_at[kind, k] = t_new
                     if kind == "runaway":
                         fail(t_new, f"the state diverged (a velocity exceeded {V_RUNAWAY:g})")
                     if kind == "swi":
@@ -724,6 +870,7 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
                         events.append(Event(t_new, kind_name, names[k]))
                         if not contact[k] and swi[k]:
                             swi[k] = 0
+                            switched_at["swi", k] = t_new
                             x_new[system.layout.y.start + k] = 0.0
                             events.append(Event(t_new, "force_control_off", names[k]))
                 mode = Mode(phase, (swi[0], swi[1]), (contact[0], contact[1]))
