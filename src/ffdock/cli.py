@@ -2,31 +2,61 @@
 
 ``ffdock dock [SCENARIO] [--out DIR] [--set KEY=VALUE ...]`` runs the paper's
 grasp and docking manoeuvre and writes its data, figures and replay;
+``ffdock sweep [SCENARIO] --vary KEY=V1,V2,... [--vary ...] [--jobs N] [--out DIR]``
+runs the Cartesian product of the values, one process per run, and writes
+``sweep.csv``, ``sweep.json`` and the docking force band against each key;
 ``ffdock model [URDF]`` prints a robot's summary.
 
-Exit codes: 0 success, 2 a user error (one line on stderr, nothing written),
-3 a simulation that failed part-way (what was computed is written, with
-``"status": "failed"`` in ``summary.json``), 130 interrupted.
+Exit codes: 0 success, 2 a user error (one line on stderr,
+``ffdock: error: <file or key>: <what is wrong>; <what is accepted>``, nothing
+written), 3 a simulation that failed part-way (what was computed is written,
+with ``"status": "failed"`` in ``summary.json``; for a sweep: some run failed,
+every row is written), 130 interrupted (files already written are complete).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
+import re
+import signal
 import sys
+import threading
 from pathlib import Path
 
-from .errors import FfdockError, InputError, SimulationError
+from .errors import FfdockError, InputError, SimulationError, SimulationInterrupted, show
 
 __all__ = ["main"]
 
 EXIT_USAGE, EXIT_FAILED, EXIT_INTERRUPTED = 2, 3, 130
 
 
+class _UsageError(Exception):
+    """An argparse usage error, already worded as one line."""
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line: ``ffdock: error: ...``."""
+    """argparse, but a usage error is one line: ``ffdock: error: <what>: <wrong>; see ...``."""
 
     def error(self, message):
-        self.exit(EXIT_USAGE, f"ffdock: error: {message}; see '{self.prog} --help'\n")
+        raise _UsageError(_usage_line(message, self.prog))
+
+
+def _usage_line(message: str, prog: str) -> str:
+    """argparse's message in the ``<where>: <what is wrong>; <what is accepted>`` shape."""
+    message = " ".join(message.split())
+    see = f"see '{prog} --help'"
+    m = re.fullmatch(r"argument ([^:]+): (.*)", message)
+    if m:
+        return f"{m[1]}: {m[2]}; {see}"
+    m = re.fullmatch(r"unrecognized arguments: (.*)", message)
+    if m:
+        return f"{m[1]}: unrecognized argument; {see}"
+    m = re.fullmatch(r"the following arguments are required: (.*)", message)
+    if m:
+        return f"{m[1]}: required; {see}"
+    return f"{message}; {see}"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -70,6 +100,59 @@ def _parser() -> argparse.ArgumentParser:
         "--speed", type=float, default=1.0, help="replay speed factor for --viz (default 1)"
     )
     dock.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep = sub.add_parser(
+        "sweep",
+        help="run a scenario for every combination of values, in parallel",
+        description=(
+            "Run SCENARIO once for every combination of the --vary values (their Cartesian "
+            "product), each run in a worker process. Writes DIR/sweep.csv (one row of summary "
+            "figures per run; failed runs with their reason), DIR/sweep.json (set-up, counts, "
+            "the runs not in the docking band and why) and DIR/force_band_<KEY>.png."
+        ),
+    )
+    sweep.add_argument(
+        "scenario",
+        nargs="?",
+        default="paper",
+        help="scenario TOML file, or a shipped one: paper (default), stiff_gripper",
+    )
+    sweep.add_argument(
+        "--vary",
+        action="append",
+        required=True,
+        metavar="KEY=V1,V2,...",
+        help="values of one scenario key, e.g. --vary object.mass=1,2,5,10,20,50,100 (repeatable)",
+    )
+    sweep.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="set a scenario value for every run, e.g. --set contact.K_g=1000 (repeatable)",
+    )
+    sweep.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"worker processes (default: the number of CPUs, {os.cpu_count()})",
+    )
+    sweep.add_argument(
+        "--out",
+        default=Path("results/sweep"),
+        type=Path,
+        metavar="DIR",
+        help="output directory (default: results/sweep)",
+    )
+    sweep.add_argument(
+        "--band",
+        default="36,45",
+        metavar="LO,HI",
+        help="docking band of both normal forces, N (default: 36,45)",
+    )
+    sweep.add_argument("--no-plots", action="store_true", help="do not write the figures")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     model = sub.add_parser("model", help="print a robot model's summary")
     model.add_argument(
         "urdf", nargs="?", default=None, help="URDF file (default: the paper's robot)"
@@ -122,15 +205,79 @@ def _print_summary(summary: dict, out: Path) -> None:
         print(f"  {key:<{width}}  {value}")
 
 
+def _check_out(out: Path) -> None:
+    """Refuse, before anything runs, an output directory that could not be written."""
+    try:
+        is_file = out.exists() and not out.is_dir()
+        parent = out
+        while not parent.exists():
+            parent = parent.parent
+        writable = parent.is_dir() and os.access(parent, os.W_OK | os.X_OK)
+    except (OSError, ValueError) as exc:
+        raise InputError(
+            "--out", f"{show(str(out))} is not usable ({exc})", "expected a directory path"
+        ) from None
+    if is_file:
+        raise InputError("--out", f"{out} is not a directory", "expected a directory")
+    if not writable:
+        raise InputError(
+            "--out", f"{parent} is not a writable directory", "expected a writable place"
+        )
+
+
+@contextlib.contextmanager
+def _sigint_deferred():
+    """Hold Ctrl-C (SIGINT) until the block is done, then raise KeyboardInterrupt."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        raise KeyboardInterrupt
+
+
+def _check_system(factory, scenario, where: str) -> None:
+    """Build the system once, before writing anything: the robot and the initial configuration.
+
+    A URDF error names its file; another input error gets the scenario's name in front.
+    """
+    from .errors import ModelError, ScenarioError
+
+    try:
+        factory(scenario)
+    except ModelError:
+        raise
+    except InputError as exc:
+        raise ScenarioError(f"{where}: {exc.where}", exc.wrong, exc.accepted) from None
+
+
+def _overrides(texts: list[str]) -> dict:
+    from .scenario import parse_override
+
+    out = {}
+    for text in texts:
+        key, value = parse_override(text)
+        if key in out:
+            raise InputError(f"--set {key}", "is given twice", "expected each key once")
+        out[key] = value
+    return out
+
+
 def _dock(args) -> int:
-    from .scenario import load_scenario, parse_override
+    from .scenario import load_scenario
     from .simulate import DockingSystem, simulate
 
     if not args.speed > 0:
         raise InputError("--speed", f"got {args.speed!r}", "expected a number > 0")
-    overrides = dict(parse_override(text) for text in args.overrides)
+    _check_out(args.out)
+    overrides = _overrides(args.overrides)
     scenario = load_scenario(args.scenario, overrides)
-    DockingSystem(scenario)  # validate the robot and initial configuration before writing anything
+    _check_system(DockingSystem, scenario, args.scenario)
     html = args.html
     if html is None and not args.no_html and _meshcat_available():
         html = args.out / "replay.html"
@@ -161,11 +308,14 @@ def _dock(args) -> int:
     except SimulationError as exc:
         result = exc.partial
         print(f"ffdock: error: {exc}; the partial run is written to {args.out}", file=sys.stderr)
-        status = EXIT_FAILED
+        status = EXIT_INTERRUPTED if isinstance(exc, SimulationInterrupted) else EXIT_FAILED
     finally:
         if bar is not None:
             bar.close()
-    result.save(args.out)
+    with _sigint_deferred():  # the run is paid for: its data is written whole, then Ctrl-C
+        # An old summary must not sit beside new data, whatever happens next.
+        (args.out / "summary.json").unlink(missing_ok=True)
+        result.save(args.out)
     if not args.no_plots:
         from .plots import plot_all
 
@@ -182,30 +332,117 @@ def _dock(args) -> int:
     return status
 
 
+def _band(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    try:
+        lo, hi = (float(p) for p in parts)
+    except ValueError:
+        raise InputError("--band", f"got {show(text)}", "expected LO,HI in N, e.g. 36,45") from None
+    return lo, hi
+
+
+def _print_sweep(result, out: Path) -> None:
+    keys = list(result.vary)
+    header = ["run", *keys, "status", "F right (N)", "F left (N)", "in band"]
+    table = []
+    for r in result.rows:
+        band = []
+        for arm in ("R", "L"):
+            lo, hi = r[f"dock_F_min_{arm}"], r[f"dock_F_max_{arm}"]
+            band.append("-" if lo is None else f"{lo:.2f} .. {hi:.2f}")
+        values = [str(r[k]) for k in keys]
+        table.append(
+            [str(r["index"]), *values, r["status"], *band, "yes" if r["in_band"] else "no"]
+        )
+    widths = [max(len(row[i]) for row in [header, *table]) for i in range(len(header))]
+    for row in [header, *table]:
+        print("  " + "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)))
+    n = result.counts()
+    lo, hi = result.band
+    print(
+        f"  {n['runs']} runs: {n['ok']} ok, {n['failed']} failed, {n['error']} not run; "
+        f"{n['in_band']} in band [{lo:g}, {hi:g}] N"
+    )
+    for r in result.not_in_band():
+        values = " ".join(f"{k}={r[k]}" for k in keys)
+        print(f"  not in band: run {r['index']} ({values}): {r['why_not']}")
+    print(f"  outputs  {out}")
+
+
+def _sweep(args) -> int:
+    from .sweep import parse_vary, sweep
+
+    _check_out(args.out)
+    vary = {}
+    for text in args.vary:
+        key, values = parse_vary(text)
+        if key in vary:
+            raise InputError(f"--vary {key}", "is given twice", "expected each key once")
+        vary[key] = values
+    jobs = (os.cpu_count() or 1) if args.jobs is None else args.jobs
+    result = sweep(
+        args.scenario,
+        vary,
+        overrides=_overrides(args.overrides),
+        jobs=jobs,
+        progress=False if args.quiet else None,
+        out=args.out,
+        band=_band(args.band),
+        plots=not args.no_plots,
+    )
+    _print_sweep(result, args.out)
+    failed = [r for r in result.rows if r["status"] != "ok"]
+    if failed:
+        print(
+            f"ffdock: error: {len(failed)} of {len(result.rows)} runs did not finish; "
+            f"their reasons are in {args.out / 'sweep.csv'}",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
+    return 0
+
+
 def _model(args) -> int:
     from .dynamics import load_robot
 
+    if args.urdf is not None:
+        try:
+            Path(args.urdf).is_file()
+        except (OSError, ValueError) as exc:
+            raise InputError(
+                show(args.urdf), f"is not a usable path ({exc})", "expected a URDF file"
+            ) from None
     print(load_robot(args.urdf).summary())
     return 0
 
 
-COMMANDS = {"dock": _dock, "model": _model}
+COMMANDS = {"dock": _dock, "sweep": _sweep, "model": _model}
+
+
+def _error(message: str) -> None:
+    """``ffdock: error: ...`` on stderr, on one line whatever the message holds."""
+    text = str(message).replace("\r", "\\r").replace("\n", "\\n")
+    print(f"ffdock: error: {text}", file=sys.stderr)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``ffdock`` console script; returns the exit code."""
     parser = _parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as exc:  # (--help still exits through SystemExit, code 0)
+        _error(str(exc))
+        return EXIT_USAGE
     if args.command is None:
-        parser.print_help()
+        _error(f"command: missing; expected one of {', '.join(COMMANDS)} (see 'ffdock --help')")
         return EXIT_USAGE
     try:
         return COMMANDS[args.command](args)
     except InputError as exc:
-        print(f"ffdock: error: {exc}", file=sys.stderr)
+        _error(str(exc))
         return EXIT_USAGE
     except FfdockError as exc:
-        print(f"ffdock: error: {exc}", file=sys.stderr)
+        _error(str(exc))
         return EXIT_FAILED
     except KeyboardInterrupt:
         print("ffdock: interrupted; files already written are complete", file=sys.stderr)
