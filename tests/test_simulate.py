@@ -1,0 +1,389 @@
+"""ffdock.simulate: the paper's grasp and docking manoeuvre (MODEL.md sections 2, 4, 5).
+
+What a run must show (Figs 8-15): both gripping forces reach F_lim = 40 N during
+the grasp and stay near it while docking, the tips follow their references, the
+base drifts (no attitude control) by exactly what momentum exchange with the
+arms and the object demands, and total momentum is conserved to the
+integrator's tolerance. The paper scenario is simulated once per module.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.integrate import cumulative_simpson
+
+import ffdock
+from ffdock.scenario import load_scenario
+from ffdock.simulate import DockingSystem, Result, simulate
+
+F_LIM = 40.0  # N, Table II
+BAND = (36.0, 45.0)  # N: "held near 40 N during docking" (Fig 15), the brief's band
+T0, T_END = 2.0, 2.75  # s, paper scenario
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    return simulate(load_scenario("paper"))
+
+
+def object_momentum(result: Result) -> np.ndarray:
+    """(N, 3) p_x, p_y, L_z about the origin of the object, from its own state only."""
+    lay = DockingSystem(result.scenario).layout
+    op = result.scenario.object
+    (x, y, _), (vx, vy, w) = result.state[:, lay.obj_pose].T, result.state[:, lay.obj_vel].T
+    return np.stack([op.mass * vx, op.mass * vy, op.inertia * w + op.mass * (x * vy - y * vx)], 1)
+
+
+def cross2(a, b):
+    return a[0] * b[1] - a[1] * b[0]
+
+
+# --------------------------------------------------------------------------- forces
+
+
+def check_force_picture(result: Result, label: str):
+    """First reach of F_lim before t0 by both arms; [36, 45] N throughout docking."""
+    assert result.status == "ok"
+    t, F = result.t, result.force
+    dock = result.phase == "dock"
+    for k, arm in enumerate(result.tips):
+        hit = np.nonzero(F[:, k] >= F_LIM)[0]
+        assert hit.size, f"{label} {arm}: never reaches {F_LIM} N (max {F[:, k].max():.3f} N)"
+        t_hit = float(t[hit[0]])
+        assert t_hit < T0, f"{label} {arm}: first reaches {F_LIM} N at t = {t_hit:.4f} s >= t0"
+        on = [e.t for e in result.events if e.kind == "force_control_on" and e.arm == arm]
+        assert on and on[0] < T0, f"{label} {arm}: force control first on at {on}"
+        lo, hi = float(F[dock, k].min()), float(F[dock, k].max())
+        assert BAND[0] <= lo and hi <= BAND[1], (
+            f"{label} {arm}: docking force in [{lo:.3f}, {hi:.3f}] N, outside {BAND} N"
+        )
+
+
+def test_paper_forces_reach_f_lim_before_t0_and_stay_in_band_while_docking(paper_run):
+    check_force_picture(paper_run, "paper")
+    # The force is built up by the squeeze, from zero: the tips touch the object
+    # with zero force at t = 0 (MODEL.md section 2).
+    np.testing.assert_array_equal(paper_run.force[0], 0.0)
+
+
+@pytest.mark.parametrize(
+    ("name", "overrides"),
+    [
+        ("paper", {"object.mass": 2.0}),
+        ("paper", {"object.mass": 50.0}),
+        ("stiff_gripper", {}),
+    ],
+    ids=["mass_2kg", "mass_50kg", "stiff_gripper"],
+)
+def test_force_picture_holds_for_unknown_object_mass_and_stiff_gripper(name, overrides):
+    # The controller never reads the object's mass (MODEL.md section 2): the same
+    # band must hold for a 5 x lighter and a 5 x heavier object.
+    scenario = load_scenario(name, overrides)
+    check_force_picture(simulate(scenario), f"{name} {overrides}")
+
+
+# --------------------------------------------------------------------------- tracking
+
+
+def test_tip_tracking_error_under_3_cm_in_each_phase_and_arm(paper_run):
+    err = np.linalg.norm(paper_run.tip - paper_run.tip_ref, axis=-1)
+    np.testing.assert_array_equal(err, paper_run.tracking_error())
+    for phase in ("grasp", "dock"):
+        sel = paper_run.phase == phase
+        assert sel.any()
+        for k, arm in enumerate(paper_run.tips):
+            worst = float(err[sel, k].max())
+            assert worst < 0.03, f"{phase} {arm}: max tracking error {worst:.4f} m"
+    # The reference starts on the actual tips (no initial offset).
+    np.testing.assert_allclose(paper_run.tip_ref[0], paper_run.tip[0], atol=1e-15)
+
+
+# --------------------------------------------------------------------------- momentum
+
+
+def test_total_momentum_drift_is_below_1e_8_relative(paper_run):
+    drift = paper_run.momentum_drift()
+    assert drift["linear_rel"] < 1e-8, drift
+    assert drift["angular_rel"] < 1e-8, drift
+    # Relative to something real: the object carries O(1) momentum while docking.
+    assert np.abs(paper_run.momentum_object[:, :2]).max() > 0.1
+    assert np.abs(paper_run.momentum_object[:, 2]).max() > 0.1
+    np.testing.assert_array_equal(paper_run.momentum[0], 0.0)  # everything at rest at t = 0
+
+
+def test_base_rotation_follows_from_momentum_exchange(paper_run):
+    """Generalized Jacobian relation: M_bb v_b + M_bm theta_dot = h_b(robot momentum).
+
+    The robot's momentum is the conserved total minus the object's, the object's
+    computed here from its own state. Solving for v_b predicts the base's
+    velocity, which must equal the recorded one; and the base angle must be the
+    time integral of its rate. Without attitude control the base rotates only
+    because the arms and the object exchange momentum with it.
+    """
+    r = paper_run
+    lay = DockingSystem(r.scenario).layout
+    model = ffdock.load_robot().model
+    data = model.createData()
+    obj = object_momentum(r)
+    # The simulator's object momentum is the object's own (same formula, here independent).
+    np.testing.assert_allclose(r.momentum_object, obj, rtol=0, atol=1e-14)  # round-off
+    total0 = r.momentum[0]
+    nb = 3
+    err_v, bound_v, drift = [], [], []
+    for i in range(r.t.size):
+        q, v = r.q[i], r.state[i, lay.v]
+        # Robot momentum by Pinocchio (centroidal, shifted to the origin).
+        hg = pin.computeCentroidalMomentum(model, data, q, v)
+        p = hg.linear[:2]
+        L = hg.angular[2] + cross2(data.com[0][:2], p)
+        robot = np.array([p[0], p[1], L])
+        # Total = robot + object, as recorded (round-off: 1e-13 on O(1) kg m/s).
+        np.testing.assert_allclose(robot + obj[i], r.momentum[i], rtol=0, atol=1e-13)
+        drift.append(np.linalg.norm(robot + obj[i] - total0))
+        # h_b: the robot's momentum (total0 - object) as the base's generalized
+        # momentum: linear part in the base frame, angular part about the base origin.
+        h = total0 - obj[i]
+        b, c, s = q[0:2], q[2], q[3]
+        h_b = np.array([c * h[0] + s * h[1], -s * h[0] + c * h[1], h[2] - cross2(b, h[:2])])
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        v_b = np.linalg.solve(M[:nb, :nb], h_b - M[:nb, nb:] @ v[nb:])
+        err_v.append(np.abs(v_b - v[:nb]).max())
+        # Error propagation: the only inexactness is the drift of the total,
+        # |dv_b| <= |M_bb^-1| (1 + |b|) |drift|; plus round-off of the solve
+        # (eps * cond(M_bb) * |v| ~ 1e-16), 1e-14 with margin.
+        lam_min = np.linalg.eigvalsh(M[:nb, :nb]).min()
+        bound_v.append((1 + np.linalg.norm(b)) * drift[-1] / lam_min + 1e-14)
+    err_v, bound_v = np.array(err_v), np.array(bound_v)
+    worst = int(np.argmax(err_v / bound_v))
+    assert np.all(err_v <= bound_v), (
+        f"t = {r.t[worst]}: |v_b predicted - recorded| = {err_v[worst]:.3g} > {bound_v[worst]:.3g}"
+    )
+    # Conservation, independent of Result.momentum's bookkeeping (Pinocchio + object).
+    obj_scale = np.abs(obj).max()
+    assert max(drift) < 1e-8 * obj_scale
+    # Not vacuous: the base really turns, by far more than the errors above.
+    omega = r.state[:, lay.v][:, 2]
+    assert np.abs(omega).max() > 1e-2  # rad/s
+    phi = r.base[:, 2]
+    assert abs(phi[-1]) > 1e-4, f"phi_end = {phi[-1]:.3g} rad"
+    # phi(t) = phi(0) + integral of phi_dot = omega (planar joint: omega is the
+    # same in base and world frames). Composite Simpson on the 1 ms grid; its
+    # error is estimated by Richardson, |S(h) - S(2h)|: for a smooth integrand the
+    # error of S(h) is that / 15, and where an event makes omega's derivative jump
+    # (order 2 locally) it is that / 3, so the full difference bounds both. The
+    # integrator's own error on phi (rtol |phi| + atol ~ 1e-11) is added.
+    t = r.t
+    S_h = phi[0] + cumulative_simpson(omega, x=t, initial=0.0)
+    S_2h = phi[0] + cumulative_simpson(omega[::2], x=t[::2], initial=0.0)
+    sv = r.scenario.solver
+    tol = np.abs(S_h[::2] - S_2h).max() + sv.rtol * np.abs(phi).max() + sv.atol
+    quad_err = np.abs(S_h - phi).max()
+    assert quad_err <= tol, f"|phi - integral of omega| = {quad_err:.3g} rad > {tol:.3g} rad"
+    assert tol < 1e-4 * abs(phi[-1])  # the check resolves the rotation to 1e-4 of itself
+
+
+def test_tighter_tolerances_shrink_the_momentum_drift_tenfold(paper_run):
+    # The drift is integration error, not a modelling leak: 100 x tighter
+    # tolerances must cut it by at least 10 x (DOP853 would give ~100 x).
+    tight = simulate(load_scenario("paper", {"solver.rtol": 1e-11, "solver.atol": 1e-14}))
+    loose_d, tight_d = paper_run.momentum_drift(), tight.momentum_drift()
+    for key in ("linear_rel", "angular_rel"):
+        assert tight_d[key] * 10 <= loose_d[key], (key, loose_d[key], tight_d[key])
+
+
+# --------------------------------------------------------------------------- events, gamma
+
+
+def test_event_log_and_gamma_before_force_control(paper_run):
+    r = paper_run
+    kinds = [(e.kind, e.arm) for e in r.events]
+    assert kinds.count(("phase_dock", "")) == 1
+    (dock,) = [e for e in r.events if e.kind == "phase_dock"]
+    assert dock.t == T0
+    assert [e.t for e in r.events] == sorted(e.t for e in r.events)
+    for k, arm in enumerate(r.tips):
+        on = [e.t for e in r.events if e.kind == "force_control_on" and e.arm == arm]
+        assert on and on[0] < T0, (arm, on)
+        before = r.t < on[0]
+        # Eq 14 with swi = 0: gamma = 1 exactly until force control first starts.
+        np.testing.assert_array_equal(r.gamma[before, k], 1.0)
+        assert np.any(r.gamma[~before, k] != 1.0)  # and it does modulate afterwards
+        # The switch fired where the force crossed F_lim: between the two samples
+        # around the event (F is continuous and rising there).
+        i = int(np.searchsorted(r.t, on[0]))
+        assert r.force[i - 1, k] < F_LIM <= r.force[i, k], (arm, r.force[i - 1 : i + 1, k])
+    assert not any(e.kind in ("grasp_lost", "contact_lost", "crush") for e in r.events)
+
+
+def test_result_arrays_are_read_only_and_time_major(paper_run):
+    r = paper_run
+    n = r.t.size
+    assert n == 2751
+    arrays = {
+        name: getattr(r, name)
+        for name in (
+            "t",
+            "phase",
+            "state",
+            "q",
+            "base",
+            "tip",
+            "tip_ref",
+            "force",
+            "tangential",
+            "compression",
+            "gamma",
+            "obj",
+            "momentum",
+            "momentum_object",
+        )
+    }
+    for name, a in arrays.items():
+        assert isinstance(a, np.ndarray), name
+        assert a.shape[0] == n, (name, a.shape)
+        assert not a.flags.writeable, name
+        with pytest.raises(ValueError):
+            a[0] = a[0]
+    assert r.state.shape == (n, 38)
+    assert r.tip.shape == r.tip_ref.shape == (n, 2, 2)
+    # state[:, 7:14] is Pinocchio's v (the layout the brief documents).
+    assert DockingSystem(r.scenario).layout.v == slice(7, 14)
+
+
+# --------------------------------------------------------------------------- output files
+
+CSV_HEADER = (
+    "t, phase, x_ref_R, y_ref_R, x_R, y_R, x_ref_L, y_ref_L, x_L, y_L, F_R, F_L, "
+    "gamma_R, gamma_L, base_x, base_y, base_phi, obj_x, obj_y, obj_phi, p_x, p_y, L_z"
+).split(", ")
+
+
+def test_save_writes_csv_npz_and_summary(paper_run, tmp_path):
+    r = paper_run
+    paths = r.save(tmp_path / "out")
+    assert {p.name for p in paths.values()} == {
+        "trajectory.csv",
+        "trajectory.npz",
+        "summary.json",
+    }
+    with open(tmp_path / "out" / "trajectory.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == CSV_HEADER
+    body = rows[1:]
+    assert len(body) == 2751
+    cols = {name: [row[j] for row in body] for j, name in enumerate(CSV_HEADER)}
+    t = np.array(cols["t"], dtype=float)
+    assert t[0] == 0.0 and t[-1] == T_END
+    # Every 1 ms (1e-12 s: round-off of the sample grid's floats near 2.75 s).
+    np.testing.assert_allclose(np.diff(t), 1e-3, rtol=0, atol=1e-12)
+    phase = np.array(cols["phase"])
+    assert set(phase) == {"grasp", "dock"}
+    np.testing.assert_array_equal(phase == "dock", t >= T0)
+    # Columns hold what their names say (repr of a float reads back exactly).
+    expect = {
+        "x_ref_R": r.tip_ref[:, 0, 0],
+        "y_ref_R": r.tip_ref[:, 0, 1],
+        "x_R": r.tip[:, 0, 0],
+        "y_R": r.tip[:, 0, 1],
+        "x_ref_L": r.tip_ref[:, 1, 0],
+        "y_ref_L": r.tip_ref[:, 1, 1],
+        "x_L": r.tip[:, 1, 0],
+        "y_L": r.tip[:, 1, 1],
+        "F_R": r.force[:, 0],
+        "F_L": r.force[:, 1],
+        "gamma_R": r.gamma[:, 0],
+        "gamma_L": r.gamma[:, 1],
+        "base_x": r.base[:, 0],
+        "base_y": r.base[:, 1],
+        "base_phi": r.base[:, 2],
+        "obj_x": r.obj[:, 0],
+        "obj_y": r.obj[:, 1],
+        "obj_phi": r.obj[:, 2],
+        "p_x": r.momentum[:, 0],
+        "p_y": r.momentum[:, 1],
+        "L_z": r.momentum[:, 2],
+    }
+    for name, values in expect.items():
+        np.testing.assert_array_equal(np.array(cols[name], dtype=float), values, err_msg=name)
+    assert r.tips == ("right_tip", "left_tip")  # _R is arm 0, _L arm 1
+
+    with np.load(tmp_path / "out" / "trajectory.npz") as npz:
+        np.testing.assert_array_equal(npz["t"], r.t)
+        np.testing.assert_array_equal(npz["state"], r.state)
+        np.testing.assert_array_equal(npz["phase"], r.phase)
+        assert list(npz["columns"]) == CSV_HEADER
+
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    for key in (
+        "nfev",
+        "wall_time_s",
+        "status",
+        "first_time_at_F_lim",
+        "docking_force",
+        "max_tracking_error",
+        "base_rotation_end_rad",
+        "momentum_drift",
+        "events",
+    ):
+        assert key in summary, key
+    assert isinstance(summary["nfev"], int) and summary["nfev"] > 0
+    assert isinstance(summary["wall_time_s"], float) and summary["wall_time_s"] > 0
+    assert summary["status"] == "ok"
+    for arm in r.tips:
+        assert 0 < summary["first_time_at_F_lim"][arm] < T0
+        band = summary["docking_force"][arm]
+        assert BAND[0] <= band["min"] <= band["mean"] <= band["max"] <= BAND[1]
+        assert summary["max_tracking_error"]["dock"][arm] < 0.03
+    assert summary["base_rotation_end_rad"] == float(r.base[-1, 2] - r.base[0, 2])
+    assert summary["momentum_drift"] == r.momentum_drift()
+    assert {"t": T0, "kind": "phase_dock", "arm": ""} in summary["events"]
+    assert summary["scenario_values"]["object"]["mass"] == 10.0
+
+
+# --------------------------------------------------------------------------- failure
+
+
+@pytest.mark.parametrize(
+    ("overrides", "t_expected"),
+    [
+        # Absurd adaptive gain: gamma = 1 - 1e300 (F - F_lim) overflows as soon as
+        # force control switches on (first at t = 1.9014 s in the paper run).
+        ({"adaptive.K_GP": 1e300}, "first_force_control_on"),
+        # Absurd controller stiffness: overflows in the first evaluation.
+        ({"controller.K_c": 1e300}, 0.0),
+    ],
+    ids=["K_GP_1e300", "K_c_1e300"],
+)
+def test_simulation_error_carries_time_reason_and_partial_result(paper_run, overrides, t_expected):
+    with pytest.raises(ffdock.SimulationError) as info:
+        simulate(load_scenario("paper", overrides))
+    err = info.value
+    assert isinstance(err, ffdock.FfdockError)
+    if t_expected == "first_force_control_on":
+        t_expected = min(e.t for e in paper_run.events if e.kind == "force_control_on")
+    # Same ODE up to the failure: the same event time to round-off.
+    assert err.t == pytest.approx(t_expected, abs=1e-12)
+    assert isinstance(err.reason, str) and err.reason
+    assert f"{err.t:.6g}" in str(err) and err.reason in str(err)
+    part = err.partial
+    assert isinstance(part, Result)
+    assert part.status == "failed" and part.t_fail == err.t and part.message == err.reason
+    # Samples up to the failure, at most one sample period short of it.
+    n = part.t.size
+    dt = part.scenario.solver.sample_dt
+    if n:
+        assert part.t[-1] <= part.t_fail < part.t[-1] + dt
+        # Nothing differs from the paper run before force control starts: same samples.
+        np.testing.assert_array_equal(part.t, paper_run.t[:n])
+        np.testing.assert_allclose(part.force, paper_run.force[:n], rtol=0, atol=1e-12)
+    else:
+        assert part.t_fail < dt
+    for name in ("state", "force", "tip", "momentum"):
+        assert getattr(part, name).shape[0] == n
+    assert part.summary()["status"] == "failed"
