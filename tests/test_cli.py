@@ -112,3 +112,17 @@ def test_readme_python_example_runs(tmp_path, monkeypatch, capsys):
     exec(compile(code, "README.md", "exec"), {})
     assert (tmp_path / "results" / "heavy" / "summary.json").is_file()
     assert "0.5931" in capsys.readouterr().out
+
+
+def test_dock_html_writes_one_offline_replay_under_20_mb(tmp_path):
+    # Issue 5: `ffdock dock --html out/replay.html` on the paper scenario.
+    html = tmp_path / "out" / "replay.html"
+    code = cli.main(
+        ["dock", "--out", str(tmp_path / "run"), "--quiet", "--no-plots", "--html", str(html)]
+    )
+    assert code == 0
+    assert html.is_file() and 0 < html.stat().st_size < 20 * 2**20
+    text = html.read_text()
+    sources = re.findall(r"<(?:script|link)\b[^>]*\b(?:src|href)\s*=\s*['\"]([^'\"]*)", text, re.I)
+    assert not [s for s in sources if s.lower().startswith(("http://", "https://", "//"))]
+    assert not (tmp_path / "run" / "replay.html").exists()  # --html replaces the default place

@@ -19,7 +19,7 @@ from scipy.integrate import cumulative_simpson
 
 import ffdock
 from ffdock.scenario import load_scenario
-from ffdock.simulate import DockingSystem, Result, simulate
+from ffdock.simulate import SERIES, DockingSystem, Result, simulate
 
 F_LIM = 40.0  # N, Table II
 BAND = (36.0, 45.0)  # N: "held near 40 N during docking" (Fig 15), the brief's band
@@ -225,25 +225,8 @@ def test_result_arrays_are_read_only_and_time_major(paper_run):
     r = paper_run
     n = r.t.size
     assert n == 2751
-    arrays = {
-        name: getattr(r, name)
-        for name in (
-            "t",
-            "phase",
-            "state",
-            "q",
-            "base",
-            "tip",
-            "tip_ref",
-            "force",
-            "tangential",
-            "compression",
-            "gamma",
-            "obj",
-            "momentum",
-            "momentum_object",
-        )
-    }
+    arrays = {name: getattr(r, name) for name in SERIES}
+    assert len(SERIES) == 14
     for name, a in arrays.items():
         assert isinstance(a, np.ndarray), name
         assert a.shape[0] == n, (name, a.shape)

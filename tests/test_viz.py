@@ -186,8 +186,8 @@ def test_bad_inputs_are_named(robot, tmp_path, monkeypatch):
     broken = types.SimpleNamespace(**{k: v for k, v in vars(run).items() if k != "force"})
     with pytest.raises(InputError, match="force"):
         viz.write_html(broken, tmp_path / "x.html", robot=robot)
-    with pytest.raises(InputError, match="directory does not exist"):
-        viz.write_html(run, tmp_path / "no" / "x.html", robot=robot)
+    # A missing directory is created, as for the other outputs.
+    assert viz.write_html(run, tmp_path / "new" / "x.html", robot=robot).is_file()
     monkeypatch.setitem(sys.modules, "meshcat", None)
     with pytest.raises(InputError, match=r"meshcat: is not installed; .*ffdock\[viz\]"):
         viz.write_html(run, tmp_path / "x.html", robot=robot)

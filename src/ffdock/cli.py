@@ -279,6 +279,8 @@ def _dock(args) -> int:
     scenario = load_scenario(args.scenario, overrides)
     _check_system(DockingSystem, scenario, args.scenario)
     html = args.html
+    if html is not None:
+        _check_out(html.parent)  # created if missing, like --out
     if html is None and not args.no_html and _meshcat_available():
         html = args.out / "replay.html"
     if (html is not None or args.viz) and not _meshcat_available():

@@ -53,7 +53,16 @@ from .impedance import ClosedLoop, gamma, y_rate
 from .io import atomic_write_bytes, atomic_write_text
 from .scenario import Scenario, scenario_to_dict
 
-__all__ = ["CSV_COLUMNS", "DockingSystem", "Event", "Mode", "Result", "StateLayout", "simulate"]
+__all__ = [
+    "CSV_COLUMNS",
+    "SERIES",
+    "DockingSystem",
+    "Event",
+    "Mode",
+    "Result",
+    "StateLayout",
+    "simulate",
+]
 
 #: Columns of ``trajectory.csv``, in order (SI units, radians).
 CSV_COLUMNS = (
@@ -83,6 +92,12 @@ CSV_COLUMNS = (
 )
 
 PHASES = ("grasp", "dock")
+
+#: The time-major series of a :class:`Result`, as ``trajectory.npz`` stores them.
+SERIES = (
+    "t", "phase", "state", "q", "base", "tip", "tip_ref", "force", "tangential",
+    "compression", "gamma", "obj", "momentum", "momentum_object",
+)  # fmt: skip
 
 #: A velocity (m/s or rad/s) above which the run is declared diverged.
 V_RUNAWAY = 1e3
@@ -546,27 +561,8 @@ class Result:
         }
         atomic_write_text(paths["csv"], buf.getvalue())
         npz = io.BytesIO()
-        arrays = {
-            name: getattr(self, name)
-            for name in (
-                "t",
-                "state",
-                "q",
-                "base",
-                "tip",
-                "tip_ref",
-                "force",
-                "tangential",
-                "compression",
-                "gamma",
-                "obj",
-                "momentum",
-                "momentum_object",
-            )
-        }
-        np.savez_compressed(
-            npz, phase=self.phase.astype(str), columns=np.array(CSV_COLUMNS), **arrays
-        )
+        arrays = {name: getattr(self, name) for name in SERIES}
+        np.savez_compressed(npz, columns=np.array(CSV_COLUMNS), **arrays)
         atomic_write_bytes(paths["npz"], npz.getvalue())
         summary = self.summary()
         summary["scenario_values"] = scenario_to_dict(self.scenario)

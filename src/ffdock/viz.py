@@ -60,6 +60,7 @@ import pinocchio as pin
 
 from .dynamics import Robot, load_robot
 from .errors import FfdockError, InputError
+from .io import atomic_write_bytes
 
 __all__ = [
     "RenderError",
@@ -696,22 +697,6 @@ def _external_refs(text: str) -> list[str]:
     return parser.found
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same directory."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
 def write_html(
     result: Any,
     path: str | os.PathLike,
@@ -759,8 +744,6 @@ def write_html(
     """
     path = Path(path)
     _meshcat()
-    if not path.parent.is_dir():
-        raise InputError(str(path), "its directory does not exist", "expected a writable path")
     scene = _Scene(result, robot, fps, object_height, marker_radius)
     vis = _offline_visualizer()
     scene.draw(vis)
@@ -775,7 +758,7 @@ def write_html(
             f"replay is {len(data) / 1e6:.1f} MB; lower fps (now {fps:g}) to stay under "
             f"{MAX_HTML_BYTES / 1e6:.0f} MB"
         )
-    _write_atomic(path, data)
+    atomic_write_bytes(path, data)
     return path
 
 
@@ -1118,7 +1101,7 @@ def screenshot(
             raise RenderError(f"chromium did not finish within {timeout:g} s") from None
         finally:
             browser.close()
-        _write_atomic(png_path, base64.b64decode(data))
+        atomic_write_bytes(png_path, base64.b64decode(data))
     return png_path
 
 
