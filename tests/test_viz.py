@@ -24,12 +24,9 @@ import numpy as np
 import pytest
 
 import ffdock
+from ffdock import viz  # meshcat is in the test extra: no skip that could hide the browser test
 from ffdock.dynamics import q_from_paper, tip_position
 from ffdock.errors import InputError
-
-pytest.importorskip("meshcat")
-
-from ffdock import viz  # noqa: E402
 
 K_G = 100.0  # N/m, gripper stiffness of Table II: force = K_G * compression
 F_LIM = 40.0  # N
