@@ -201,6 +201,17 @@ def test_jacobian_time_derivative_equals_central_differences(robot):
             assert dJp.shape == J_pin.shape
 
 
+def test_paper_coordinates_round_trip_by_name(robot):
+    joints = {"right_shoulder": 0.1, "right_elbow": -0.2, "left_shoulder": 0.3, "left_elbow": 0.4}
+    q = dy.q_from_paper(robot, (0.5, -0.25, 3.0), joints)
+    base, back = dy.paper_from_q(robot, q)
+    np.testing.assert_allclose(base, [0.5, -0.25, 3.0], atol=1e-15)  # atan2 round-off
+    assert back.keys() == joints.keys()
+    np.testing.assert_allclose([back[k] for k in joints], list(joints.values()), atol=0)
+    with pytest.raises(ffdock.InputError, match="missing"):
+        dy.q_from_paper(robot, (0, 0, 0), {"right_shoulder": 0.1})
+
+
 def test_velocity_conversions_round_trip(robot):
     rng = np.random.default_rng(3)
     data = robot.data()

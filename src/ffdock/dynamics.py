@@ -54,6 +54,7 @@ __all__ = [
     "minimal_coordinates",
     "momentum",
     "nonlinear_effects",
+    "paper_from_q",
     "q_from_paper",
     "tip_jacobian",
     "tip_jacobian_time_derivative",
@@ -357,6 +358,20 @@ def q_from_paper(
         joints = [joints[n] for n in robot.joint_names]
     theta = check_finite_array("joints", joints, (robot.nv - robot.nb,))
     return configuration(robot, np.concatenate([base, theta]))
+
+
+def paper_from_q(robot: Robot, q: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
+    """The base pose and joint angles by name from Pinocchio's ``q``; inverse of :func:`q_from_paper`.
+
+    Returns
+    -------
+    base : numpy.ndarray
+        ``(X_CM, Y_CM, phi)`` in m, m, rad (phi in (-pi, pi]), or ``(x,)`` for the prismatic root.
+    joints : dict
+        Joint angle (rad) or displacement (m) by joint name.
+    """
+    qm = minimal_coordinates(robot, q)
+    return qm[: robot.nb], dict(zip(robot.joint_names, qm[robot.nb :].tolist(), strict=True))
 
 
 def _base_rotation(robot: Robot, q: np.ndarray) -> np.ndarray:
