@@ -7,6 +7,7 @@ match on it. ``where`` names the file, the key or the parameter field.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 import reprlib
@@ -21,6 +22,9 @@ __all__ = [
     "ScenarioError",
     "SimulationError",
     "SimulationInterrupted",
+    "NONNEGATIVE",
+    "POSITIVE",
+    "check_fields",
     "check_finite_array",
     "check_number",
     "input_error",
@@ -144,6 +148,23 @@ def check_number(
     if below or above:
         raise cls(where, f"got {show(value)}", accepted)
     return x
+
+
+#: Rules for :func:`check_fields`: a value > 0, a value >= 0.
+POSITIVE = {"low": 0.0, "low_open": True}
+NONNEGATIVE = {"low": 0.0}
+
+
+def check_fields(obj, rules: dict[str, dict]) -> None:
+    """Validate every field of the dataclass ``obj`` with :func:`check_number`.
+
+    ``rules`` maps a field name to :func:`check_number`'s keyword arguments
+    (e.g. :data:`POSITIVE`); a field without a rule need only be finite. The
+    message names the field as ``ClassName.field``.
+    """
+    prefix = type(obj).__name__
+    for f in dataclasses.fields(obj):
+        check_number(f"{prefix}.{f.name}", getattr(obj, f.name), **rules.get(f.name, {}))
 
 
 def check_finite_array(where: str, value: Iterable[float], shape: tuple[int, ...]):

@@ -21,12 +21,12 @@ between solver events (see :func:`contact_switch`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from .errors import check_number
+from .errors import NONNEGATIVE, POSITIVE, check_fields
 
 __all__ = [
     "Contact",
@@ -48,8 +48,7 @@ class ObjectParams:
     """Floating body inertia I_b about its centre of mass, kg m^2 (Table II, "Floating body inertia")."""
 
     def __post_init__(self):
-        for f in fields(self):
-            check_number(f"ObjectParams.{f.name}", getattr(self, f.name), low=0.0, low_open=True)
+        check_fields(self, {"mass": POSITIVE, "inertia": POSITIVE})
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -68,11 +67,16 @@ class ContactParams:
     """Normal force above which the object is flagged as crushed, N (not in the paper; diagnostic only)."""
 
     def __post_init__(self):
-        rules = {"K_g": True, "R_g": False, "K_p": True, "R_p": False, "crush_limit": True}
-        for f in fields(self):
-            check_number(
-                f"ContactParams.{f.name}", getattr(self, f.name), low=0.0, low_open=rules[f.name]
-            )
+        check_fields(
+            self,
+            {
+                "K_g": POSITIVE,
+                "R_g": NONNEGATIVE,
+                "K_p": POSITIVE,
+                "R_p": NONNEGATIVE,
+                "crush_limit": POSITIVE,
+            },
+        )
 
 
 class Contact(NamedTuple):

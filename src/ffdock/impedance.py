@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
@@ -33,7 +33,7 @@ import pinocchio as pin
 from scipy.linalg import lapack
 
 from . import dynamics as dy
-from .errors import InputError, check_number
+from .errors import NONNEGATIVE, POSITIVE, InputError, check_fields
 
 __all__ = [
     "AdaptiveGainParams",
@@ -50,17 +50,6 @@ __all__ = [
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _dgesv = lapack.dgesv
-
-
-def _check_fields(obj, rules: dict[str, dict]) -> None:
-    """Validate each dataclass field of ``obj`` with :func:`check_number` and its rule."""
-    prefix = type(obj).__name__
-    for f in fields(obj):
-        check_number(f"{prefix}.{f.name}", getattr(obj, f.name), **rules.get(f.name, {}))
-
-
-_POSITIVE = {"low": 0.0, "low_open": True}
-_NONNEGATIVE = {"low": 0.0}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -85,14 +74,14 @@ class ControllerParams:
     """Base-velocity feedback compensation alpha in [0, 1], dimensionless (Eq 1; 1 gives Eq 2)."""
 
     def __post_init__(self):
-        _check_fields(
+        check_fields(
             self,
             {
-                "K_c": _POSITIVE,
-                "R_c": _NONNEGATIVE,
-                "M_c": _NONNEGATIVE,
-                "mu": _POSITIVE,
-                "beta": _NONNEGATIVE,
+                "K_c": POSITIVE,
+                "R_c": NONNEGATIVE,
+                "M_c": NONNEGATIVE,
+                "mu": POSITIVE,
+                "beta": NONNEGATIVE,
                 "alpha": {"low": 0.0, "high": 1.0},
             },
         )
@@ -116,9 +105,7 @@ class FoundationParams:
     """Foundation damping R_f, N s/m and N m s/rad (Table II, "Virtual foundation damping")."""
 
     def __post_init__(self):
-        _check_fields(
-            self, {"M_f": _POSITIVE, "I_f": _POSITIVE, "K_f": _POSITIVE, "R_f": _NONNEGATIVE}
-        )
+        check_fields(self, {"M_f": POSITIVE, "I_f": POSITIVE, "K_f": POSITIVE, "R_f": NONNEGATIVE})
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -143,15 +130,15 @@ class AdaptiveGainParams:
     """Force error integrator R_tau, N s/m (Table II, "For force error integrator")."""
 
     def __post_init__(self):
-        _check_fields(
+        check_fields(
             self,
             {
-                "F_lim": _POSITIVE,
-                "K_ini": _NONNEGATIVE,
-                "K_GP": _NONNEGATIVE,
-                "K_GI": _NONNEGATIVE,
-                "K_tau": _NONNEGATIVE,
-                "R_tau": _POSITIVE,
+                "F_lim": POSITIVE,
+                "K_ini": NONNEGATIVE,
+                "K_GP": NONNEGATIVE,
+                "K_GI": NONNEGATIVE,
+                "K_tau": NONNEGATIVE,
+                "R_tau": POSITIVE,
             },
         )
 
