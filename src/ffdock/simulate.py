@@ -650,22 +650,36 @@ def _derived(system: DockingSystem, t: np.ndarray, X: np.ndarray, modes: list[Mo
 def _robot_samples(robot: dy.Robot, q: np.ndarray, v: np.ndarray):
     """Tip positions and velocities (n, n_tips, 2) and momentum ``(p_x, p_y, L_z)`` (n, 3).
 
-    One Pinocchio forward-kinematics pass per sample, then the tips' placements
-    and velocities and the centroidal momentum from that pass; ``L_z`` is shifted
-    from the centre of mass to the world origin, as :func:`ffdock.dynamics.momentum` does.
+    One Pinocchio pass per sample (``computeCentroidalMomentum``: forward
+    kinematics with ``v``, the centre of mass and the centroidal momentum), then
+    the tip placements and velocities from it; ``L_z`` is shifted from the centre
+    of mass to the world origin, as :func:`ffdock.dynamics.momentum` does. The
+    placements, the CoM and the momentum are read through views into
+    ``data``, which Pinocchio overwrites in place, and leave NumPy once per
+    sample as one row of floats.
     """
-    n, model, data = q.shape[0], robot.model, robot.data()
-    tip, tip_vel, mom = np.empty((n, 2, 2)), np.empty((n, 2, 2)), np.empty((n, 3))
+    model, data, frames = robot.model, robot.data(), robot.tip_frames
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-    for i in range(n):
-        pin.forwardKinematics(model, data, q[i], v[i])
-        for k, f in enumerate(robot.tip_frames):
-            tip[i, k] = pin.updateFramePlacement(model, data, f).translation[:2]
-            tip_vel[i, k] = pin.getFrameVelocity(model, data, f, lwa).linear[:2]
-        h = pin.computeCentroidalMomentum(model, data)
-        p, c = h.linear, data.com[0]
-        mom[i] = p[0], p[1], h.angular[2] + c[0] * p[1] - c[1] * p[0]
-    return tip, tip_vel, mom
+    placements = [data.oMf[f].translation for f in frames]
+    com, h_g = data.com[0], data.hg
+    rows = []
+    for q_i, v_i in zip(q, v, strict=True):
+        pin.computeCentroidalMomentum(model, data, q_i, v_i)
+        pin.updateFramePlacements(model, data)
+        row = []
+        for p in placements:
+            row += p.tolist()[:2]
+        for f in frames:
+            row += pin.getFrameVelocity(model, data, f, lwa).linear.tolist()[:2]
+        p_x, p_y, _, _, _, l_g = h_g.vector.tolist()
+        c_x, c_y, _ = com.tolist()
+        row += (p_x, p_y, l_g + c_x * p_y - c_y * p_x)
+        rows.append(row)
+    nt = 2 * len(frames)
+    out = np.array(rows).reshape(len(rows), 2 * nt + 3)
+    tips = out[:, :nt].reshape(-1, len(frames), 2)
+    tip_vel = out[:, nt : 2 * nt].reshape(-1, len(frames), 2)
+    return tips, tip_vel, out[:, 2 * nt :]
 
 
 def _build_result(system, rec: _Recorder, events, status, message, t_fail, nfev, n_pieces, t_start):
