@@ -221,6 +221,27 @@ def test_event_log_and_gamma_before_force_control(paper_run):
     assert not any(e.kind in ("grasp_lost", "contact_lost", "crush") for e in r.events)
 
 
+def test_lsoda_at_tight_tolerances_agrees_with_dop853_and_does_not_chatter():
+    # The tips start touching the object with zero force, so both contact functions
+    # are zero at t = 0 to round-off (~1e-14 N). LSODA's first steps are tiny at
+    # rtol = 1e-10 and the sign of that round-off used to end the contact at once:
+    # it chattered on and off at t = 0 until max_events. SWITCH_HYSTERESIS stops it.
+    tight = {"solver.rtol": 1e-10, "solver.atol": 1e-12}
+    ref = simulate(load_scenario("paper", tight))
+    lsoda = simulate(load_scenario("paper", {**tight, "solver.method": "LSODA"}))
+    assert lsoda.status == "ok"
+    assert [(e.kind, e.arm) for e in lsoda.events] == [(e.kind, e.arm) for e in ref.events]
+    # Two integrators, each within a few times its tolerance per step of the true
+    # solution over ~100-1000 steps: they agree to 100 rtol (states) and the switch
+    # times to 100 rtol t_end (a switch moves by the state error over its rate).
+    # Measured: 13 rtol and 6e-12 s.
+    rtol = tight["solver.rtol"]
+    scale = np.maximum(1.0, np.abs(ref.state))
+    assert np.abs(lsoda.state - ref.state).max() <= 100 * rtol * scale.max()
+    dt = max(abs(a.t - b.t) for a, b in zip(lsoda.events, ref.events, strict=True))
+    assert dt <= 100 * rtol * T_END, dt
+
+
 def test_result_arrays_are_read_only_and_time_major(paper_run):
     r = paper_run
     n = r.t.size

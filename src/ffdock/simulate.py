@@ -28,7 +28,9 @@ events stop a piece exactly where a mode changes: ``F = F_lim`` (the gamma
 switch), loss or onset of contact (:func:`ffdock.grasp.contact_switch`); the
 phase changes at ``t0``, where the reference velocity jumps and the
 integration restarts. A non-terminal event records where the normal force
-crosses the crush limit.
+crosses the crush limit. A mode switch fires where its function has passed zero
+by :data:`SWITCH_HYSTERESIS` (1e-9 N), so that round-off where a piece starts,
+on the zero that began it, cannot switch the mode straight back.
 """
 
 from __future__ import annotations
@@ -101,6 +103,11 @@ SERIES = (
 
 #: A velocity (m/s or rad/s) above which the run is declared diverged.
 V_RUNAWAY = 1e3
+
+#: How far (N) a mode-switch function must pass zero to switch: well above the
+#: round-off of the contact and force functions (about 1e-14 N for the paper's robot),
+#: far below anything physical (it delays a switch by 1e-9 N over the function's rate).
+SWITCH_HYSTERESIS = 1e-9
 
 _ZEROS4 = [0.0] * 4
 #: Positions in the tuples of :func:`ffdock.grasp._contact_terms`.
@@ -331,22 +338,30 @@ class DockingSystem:
         return np.array(dx)
 
     def events(self, mode: Mode):
-        """Solver event functions for a piece in ``mode``, and what each one means."""
+        """Solver event functions for a piece in ``mode``, and what each one means.
+
+        A mode switch (``F = F_lim``, contact on or off) fires where its function
+        has passed zero by :data:`SWITCH_HYSTERESIS`, not at zero itself: a piece
+        starts where the function that began it is zero, and round-off there
+        (about 1e-14 N) must not end the new mode at once.
+        """
         ap, cp = self.scenario.adaptive, self.scenario.contact
         evs, meaning = [], []
         for k in range(2):
+            # Falling through zero (direction -1) ends the mode at -h, rising at +h.
+            d_swi, d_touch = (-1.0 if mode.swi[k] else 1.0), (-1.0 if mode.contact[k] else 1.0)
 
-            def force(t, x, k=k):
-                return self._contact_values(t, x, mode)[2][k][_NORMAL] - ap.F_lim
+            def force(t, x, k=k, shift=ap.F_lim + d_swi * SWITCH_HYSTERESIS):
+                return self._contact_values(t, x, mode)[2][k][_NORMAL] - shift
 
-            force.terminal, force.direction = True, (-1.0 if mode.swi[k] else 1.0)
+            force.terminal, force.direction = True, d_swi
             evs.append(force)
             meaning.append(("swi", k))
 
-            def touch(t, x, k=k):
-                return self._contact_values(t, x, mode)[2][k][_SWITCH]
+            def touch(t, x, k=k, shift=d_touch * SWITCH_HYSTERESIS):
+                return self._contact_values(t, x, mode)[2][k][_SWITCH] - shift
 
-            touch.terminal, touch.direction = True, (-1.0 if mode.contact[k] else 1.0)
+            touch.terminal, touch.direction = True, d_touch
             evs.append(touch)
             meaning.append(("contact", k))
 
@@ -373,7 +388,7 @@ class DockingSystem:
         touching = []
         for k in range(2):
             c = contact_force(cp, (pos[k], vel[k]), body, 0.5 * self.width, self.sides[k])
-            touching.append(c.compression >= -1e-12 and c.switch >= -1e-9)
+            touching.append(c.compression >= -1e-12 and c.switch >= -SWITCH_HYSTERESIS)
         return Mode(0, (0, 0), (touching[0], touching[1]))
 
 
