@@ -236,8 +236,8 @@ def test_lsoda_at_tight_tolerances_agrees_with_dop853_and_does_not_chatter():
     # times to 100 rtol t_end (a switch moves by the state error over its rate).
     # Measured: 13 rtol and 6e-12 s.
     rtol = tight["solver.rtol"]
-    scale = np.maximum(1.0, np.abs(ref.state))
-    assert np.abs(lsoda.state - ref.state).max() <= 100 * rtol * scale.max()
+    scale = max(1.0, float(np.abs(ref.state).max()))
+    assert np.abs(lsoda.state - ref.state).max() <= 100 * rtol * scale
     dt = max(abs(a.t - b.t) for a, b in zip(lsoda.events, ref.events, strict=True))
     assert dt <= 100 * rtol * T_END, dt
 

@@ -348,7 +348,7 @@ class DockingSystem:
         ap, cp = self.scenario.adaptive, self.scenario.contact
         evs, meaning = [], []
         for k in range(2):
-            # Falling through zero (direction -1) ends the mode at -h, rising at +h.
+            # A falling function (direction -1) ends its mode at -SWITCH_HYSTERESIS, a rising one at +.
             d_swi, d_touch = (-1.0 if mode.swi[k] else 1.0), (-1.0 if mode.contact[k] else 1.0)
 
             def force(t, x, k=k, shift=ap.F_lim + d_swi * SWITCH_HYSTERESIS):
