@@ -391,3 +391,23 @@ def test_simulation_error_carries_time_reason_and_partial_result(paper_run, over
     for name in ("state", "force", "tip", "momentum"):
         assert getattr(part, name).shape[0] == n
     assert part.summary()["status"] == "failed"
+
+
+def test_evaluation_budget_stops_the_run_where_it_ran_out_and_keeps_it(paper_run):
+    # solver.max_nfev guards against a step-size collapse. The paper run needs ~1500
+    # evaluations; 500 run out during the grasp, inside the first piece.
+    budget = 500
+    with pytest.raises(ffdock.SimulationError) as info:
+        simulate(load_scenario("paper", {"solver.max_nfev": budget}))
+    err, part = info.value, info.value.partial
+    assert "step size collapsed" in err.reason and f"{err.t:.6g}" in err.reason
+    assert 0.5 < err.t < T0  # it got somewhere, and says where
+    # Everything up to the stop is kept: the same ODE and steps as the paper run, so
+    # the same samples, bit for bit, ending at most one sample period short of t_fail.
+    n, dt = part.t.size, part.scenario.solver.sample_dt
+    assert part.t_fail == err.t and part.t[-1] <= err.t < part.t[-1] + dt
+    np.testing.assert_array_equal(part.t, paper_run.t[:n])
+    np.testing.assert_array_equal(part.state, paper_run.state[:n])
+    # The budget is checked at step ends: one DOP853 step with its dense output
+    # (12 + 3 evaluations) can overrun it, no more.
+    assert budget < part.nfev <= budget + 15

@@ -161,7 +161,9 @@ class SolverSettings:
     """Most solver events (restarts) allowed before the run is declared chattering."""
     max_nfev: int = 200_000
     """Most right-hand-side evaluations allowed before the run is declared a step-size
-    collapse (the paper run needs about 1500): stiff gains make an explicit method crawl."""
+    collapse (the paper run needs about 1500): stiff gains make an explicit method crawl.
+    Checked at the end of every solver step; the run stops at the last step within it and
+    keeps everything up to there."""
 
     def __post_init__(self):
         if self.method not in _METHODS:

@@ -114,14 +114,6 @@ _ZEROS4 = [0.0] * 4
 _NORMAL, _SWITCH = 2, 7
 
 
-class _BudgetExhausted(Exception):
-    """The right-hand-side evaluation budget ran out (a step-size collapse)."""
-
-    def __init__(self, t: float):
-        super().__init__(t)
-        self.t = t
-
-
 class Event(NamedTuple):
     """Something that happened during a run."""
 
@@ -217,6 +209,7 @@ class DockingSystem:
         self.sides = (1, -1)
         self.nfev = 0
         self._max_nfev = sc.solver.max_nfev
+        self._t_within_budget = 0.0  # end of the last step within solver.max_nfev
         self._cache_key = None
         self._grasp_v_ref = (sc.trajectory.A * self.squeeze).reshape(-1).tolist()
 
@@ -315,13 +308,8 @@ class DockingSystem:
         return self._cache
 
     def rhs(self, t: float, x: np.ndarray, mode: Mode) -> np.ndarray:
-        """Time derivative of the whole state with the modes held.
-
-        Raises :class:`_BudgetExhausted` past ``solver.max_nfev`` evaluations.
-        """
+        """Time derivative of the whole state with the modes held (counted in ``nfev``)."""
         self.nfev += 1
-        if self.nfev > self._max_nfev:
-            raise _BudgetExhausted(t)
         ap, loop, o = self.scenario.adaptive, self.loop, self._obj
         pos, _vel, (c0, c1), xs = self._contact_values(t, x, mode, dynamics=True)
         if loop._x is not x:  # the contacts came from the cache, the loop was used elsewhere
@@ -378,6 +366,20 @@ class DockingSystem:
         runaway.terminal, runaway.direction = True, -1.0
         evs.append(runaway)
         meaning.append(("runaway", -1))
+
+        def budget(t, x):
+            # The solver calls the events once at the end of every accepted step. While
+            # evaluations remain this is 1; on the first step end past solver.max_nfev it is
+            # negative and zero at the end of the step before, where the piece then stops
+            # with all it computed (a step can overrun the budget by its own evaluations).
+            if self.nfev <= self._max_nfev:
+                self._t_within_budget = t
+                return 1.0
+            return self._t_within_budget - t
+
+        budget.terminal, budget.direction = True, -1.0
+        evs.append(budget)
+        meaning.append(("budget", -1))
         return evs, meaning
 
     def initial_mode(self, x: np.ndarray) -> Mode:
@@ -826,13 +828,6 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
                     )
             except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
                 fail(t, f"the right-hand side could not be evaluated ({exc})")
-            except _BudgetExhausted as exc:
-                fail(
-                    t,
-                    f"step size collapsed: {sv.max_nfev} right-hand-side evaluations reached "
-                    f"only t = {exc.t:.6g} s (the gains make the system too stiff for "
-                    f'{sv.method}; try solver.method = "Radau" or softer gains)',
-                )
             except KeyboardInterrupt:
                 result = _build_result(
                     system,
@@ -870,6 +865,13 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
                     switched_at[kind, k] = t_new
                     if kind == "runaway":
                         fail(t_new, f"the state diverged (a velocity exceeded {V_RUNAWAY:g})")
+                    if kind == "budget":
+                        fail(
+                            t_new,
+                            f"step size collapsed: {sv.max_nfev} right-hand-side evaluations "
+                            f"reached only t = {t_new:.6g} s (the gains make the system too stiff "
+                            f'for {sv.method}; try solver.method = "Radau" or softer gains)',
+                        )
                     if kind == "swi":
                         swi[k] = 1 - swi[k]
                         if swi[k]:
