@@ -110,6 +110,8 @@ V_RUNAWAY = 1e3
 SWITCH_HYSTERESIS = 1e-9
 
 _ZEROS4 = [0.0] * 4
+#: States whose contacts DockingSystem keeps: a step's end and the dense output's three.
+_CACHE_SIZE = 4
 #: Positions in the tuples of :func:`ffdock.grasp._contact_terms`.
 _NORMAL, _SWITCH = 2, 7
 
@@ -210,7 +212,7 @@ class DockingSystem:
         self.nfev = 0
         self._max_nfev = sc.solver.max_nfev
         self._t_within_budget = 0.0  # end of the last step within solver.max_nfev
-        self._cache_key = None
+        self._cache: dict[int, tuple] = {}  # see _contact_values
         self._grasp_v_ref = (sc.trajectory.A * self.squeeze).reshape(-1).tolist()
 
     # ------------------------------------------------------------------ references
@@ -261,19 +263,15 @@ class DockingSystem:
         Runs the closed loop's kinematics: all of it with ``dynamics`` (the
         right-hand side), only the tips otherwise (the event functions, which
         the solver also calls on many states of its own while it locates an
-        event). Cached on ``(x, t, mode)``, ``x`` by identity: the solver calls
-        the event functions on the array it has just evaluated the right-hand
-        side on.
+        event). Cached on ``(x, t, mode)`` for the last :data:`_CACHE_SIZE`
+        states, ``x`` by identity: the solver calls the event functions on the
+        array of a step's end, on which it evaluated the right-hand side before
+        the three evaluations of DOP853's dense output.
         """
-        key = self._cache_key
-        if (
-            key is not None
-            and key[0] is x
-            and key[1] == t
-            and key[2] == mode
-            and (key[3] or not dynamics)
-        ):
-            return self._cache
+        hit = self._cache.get(id(x))
+        if hit is not None and hit[0] is x and hit[1] == t and hit[2] == mode:
+            if hit[3] or not dynamics:
+                return hit[4]
         loop, cp, o = self.loop, self.scenario.contact, self._obj
         xs = x.tolist()
         if dynamics:
@@ -304,8 +302,11 @@ class DockingSystem:
                     mode.contact[k],
                 )
             )
-        self._cache_key, self._cache = (x, t, mode, dynamics), (pos, vel, cs, xs)
-        return self._cache
+        values = (pos, vel, cs, xs)
+        if len(self._cache) >= _CACHE_SIZE:
+            del self._cache[next(iter(self._cache))]  # the oldest
+        self._cache[id(x)] = (x, t, mode, dynamics, values)  # holding x keeps its id unique
+        return values
 
     def rhs(self, t: float, x: np.ndarray, mode: Mode) -> np.ndarray:
         """Time derivative of the whole state with the modes held (counted in ``nfev``)."""
