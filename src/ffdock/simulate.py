@@ -110,7 +110,7 @@ V_RUNAWAY = 1e3
 SWITCH_HYSTERESIS = 1e-9
 
 _ZEROS4 = [0.0] * 4
-#: States whose contacts DockingSystem keeps: a step's end and the dense output's three.
+#: Right-hand sides whose contacts DockingSystem keeps: a step's end and the dense output's three.
 _CACHE_SIZE = 4
 #: Positions in the tuples of :func:`ffdock.grasp._contact_terms`.
 _NORMAL, _SWITCH = 2, 7
@@ -212,7 +212,9 @@ class DockingSystem:
         self.nfev = 0
         self._max_nfev = sc.solver.max_nfev
         self._t_within_budget = 0.0  # end of the last step within solver.max_nfev
-        self._cache: dict[int, tuple] = {}  # see _contact_values
+        # The contacts of the last _CACHE_SIZE right-hand sides, a ring (see _contact_values).
+        self._recent: list[tuple] = [(None, None, None, None)] * _CACHE_SIZE
+        self._recent_next = 0
         self._grasp_v_ref = (sc.trajectory.A * self.squeeze).reshape(-1).tolist()
 
     # ------------------------------------------------------------------ references
@@ -253,31 +255,29 @@ class DockingSystem:
     # ------------------------------------------------------------------ physics
     def contacts(self, t: float, x: np.ndarray, mode: Mode):
         """Kinematics at ``(t, x)``: tip positions and velocities (2, 2) and both :class:`Contact`."""
-        pos, vel, cs, _ = self._contact_values(t, x, mode)
+        pos, vel, cs = self._contact_values(t, x, mode)
         contacts = [Contact(np.array(c[:2]), *c[2:]) for c in cs]
         return np.reshape(pos, (2, 2)), np.reshape(vel, (2, 2)), contacts
 
-    def _contact_values(self, t: float, x: np.ndarray, mode: Mode, dynamics: bool = False):
-        """Tips (flat lists) and both contacts as ``_contact_terms`` tuples, at ``(t, x)``.
+    def _contact_values(self, t: float, x: np.ndarray, mode: Mode):
+        """Tips (flat lists) and both contacts as ``_contact_terms`` tuples, at ``(t, x)``, for the events.
 
-        Runs the closed loop's kinematics: all of it with ``dynamics`` (the
-        right-hand side), only the tips otherwise (the event functions, which
-        the solver also calls on many states of its own while it locates an
-        event). Cached on ``(x, t, mode)`` for the last :data:`_CACHE_SIZE`
-        states, ``x`` by identity: the solver calls the event functions on the
-        array of a step's end, on which it evaluated the right-hand side before
-        the three evaluations of DOP853's dense output.
+        The solver calls the event functions at the end of every step, on the
+        array it evaluated the right-hand side on before the three evaluations
+        of DOP853's dense output: those come from the last :data:`_CACHE_SIZE`
+        right-hand sides (``x`` by identity, and ``t``, ``mode``). Other states
+        (the solver's while it locates an event) run the tips' kinematics only.
         """
-        hit = self._cache.get(id(x))
-        if hit is not None and hit[0] is x and hit[1] == t and hit[2] == mode:
-            if hit[3] or not dynamics:
-                return hit[4]
-        loop, cp, o = self.loop, self.scenario.contact, self._obj
+        for entry in self._recent:
+            if entry[0] is x and entry[1] == t and entry[2] == mode:
+                return entry[3]
         xs = x.tolist()
-        if dynamics:
-            loop._update(x, xs)
-        else:
-            loop._update_tips(x, xs)
+        self.loop._update_tips(x, xs)
+        return self._contacts_at(t, x, xs, mode)
+
+    def _contacts_at(self, t: float, x: np.ndarray, xs: list, mode: Mode):
+        """:meth:`_contact_values` from the tips the closed loop has just computed at ``x``."""
+        loop, cp, o = self.loop, self.scenario.contact, self._obj
         pos, vel = loop._pos, loop._vel
         ox, oy, phi, ovx, ovy, omega = xs[o : o + 6]
         c, s, half = math.cos(phi), math.sin(phi), 0.5 * self.width
@@ -302,19 +302,19 @@ class DockingSystem:
                     mode.contact[k],
                 )
             )
-        values = (pos, vel, cs, xs)
-        if len(self._cache) >= _CACHE_SIZE:
-            del self._cache[next(iter(self._cache))]  # the oldest
-        self._cache[id(x)] = (x, t, mode, dynamics, values)  # holding x keeps its id unique
+        values = (pos, vel, cs)
+        i = self._recent_next
+        self._recent[i] = (x, t, mode, values)  # holding x keeps its identity unique
+        self._recent_next = (i + 1) % _CACHE_SIZE
         return values
 
     def rhs(self, t: float, x: np.ndarray, mode: Mode) -> np.ndarray:
         """Time derivative of the whole state with the modes held (counted in ``nfev``)."""
         self.nfev += 1
         ap, loop, o = self.scenario.adaptive, self.loop, self._obj
-        pos, _vel, (c0, c1), xs = self._contact_values(t, x, mode, dynamics=True)
-        if loop._x is not x:  # the contacts came from the cache, the loop was used elsewhere
-            loop._update(x, xs)
+        xs = x.tolist()
+        loop._update(x, xs)
+        pos, _vel, (c0, c1) = self._contacts_at(t, x, xs, mode)
         # Contact tuples: force_x, force_y, normal, ...
         forces = [c0[0], c0[1], c1[0], c1[1]]
         (s0, s1), y0, y1 = mode.swi, xs[o + 6], xs[o + 7]
