@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/run.py            # full: about a minute
     python benchmarks/run.py --quick    # a few seconds, for the test suite
+    python benchmarks/run.py --profile benchmarks/profile.txt   # and where a run's time goes
 
 It prints, and writes to ``benchmarks/results.json`` (``--out``), each figure as
 the median of repeated measurements with their min and max, every time ratio
@@ -20,7 +21,11 @@ cancel out:
 3. ``scaling``: the right-hand side for planar arms of 2, 4, 8, 16 and 32 links
    each (generated URDFs, same length and mass per arm) against the 2-link one;
 4. ``sweep``: 16 paper runs over the object's mass, on one worker process
-   against two.
+   against two;
+5. with ``--profile FILE``: paper runs under pyinstrument, its call tree
+   written to FILE and the shares of the right-hand side, the rest of the
+   solver and the post-processing in ``profile`` (a sampling profiler slows
+   Python more than C, so the shares are a guide, the ratios above the measure).
 """
 
 from __future__ import annotations
@@ -277,6 +282,41 @@ def bench_sweep(n_runs: int, repeats: int) -> dict:
 # --------------------------------------------------------------------------- main
 
 
+# --------------------------------------------------------------------------- 5. profile
+
+
+def _time_in(frame, function: str) -> float:
+    """Seconds pyinstrument spent in the outermost calls of ``function`` under ``frame``."""
+    if frame.function == function:
+        return frame.time
+    return sum(_time_in(child, function) for child in frame.children)
+
+
+def profile_run(path: Path, runs: int) -> dict:
+    """``runs`` paper runs under pyinstrument; the call tree (text) to ``path``, the shares returned."""
+    from pyinstrument import Profiler
+
+    scenario = load_scenario("paper")
+    simulate(scenario)  # warm-up
+    profiler = Profiler(interval=1e-3)
+    profiler.start()
+    for _ in range(runs):
+        simulate(scenario)
+    profiler.stop()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(profiler.output_text(unicode=False, color=False))
+    root = profiler.last_session.root_frame()
+    total, solver = _time_in(root, "simulate"), _time_in(root, "solve_ivp")
+    rhs, post = _time_in(root, "rhs"), _time_in(root, "_build_result")
+    share = {
+        "rhs": rhs / total,
+        "solver_without_rhs": (solver - rhs) / total,
+        "post_processing": post / total,
+        "other": (total - solver - post) / total,
+    }
+    return {"file": str(path), "runs": runs, "interval_s": 1e-3, "share": share}
+
+
 def _fmt(s: dict, unit: str = "", digits: int = 1) -> str:
     return f"{s['median']:.{digits}f}{unit} (min {s['min']:.{digits}f}, max {s['max']:.{digits}f})"
 
@@ -285,6 +325,9 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="few repeats and a small sweep")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="JSON file to write")
+    parser.add_argument(
+        "--profile", type=Path, metavar="FILE", help="also profile paper runs, call tree to FILE"
+    )
     args = parser.parse_args(argv)
     q = args.quick
     results = {
@@ -324,6 +367,10 @@ def main(argv=None) -> dict:
         f" 2: {r['wall_2_processes_s']['median']:.2f} s]",
         flush=True,
     )
+    if args.profile is not None:
+        r = results["profile"] = profile_run(args.profile, runs=2 if q else 10)
+        shares = ", ".join(f"{k} {100 * v:.0f}%" for k, v in r["share"].items())
+        print(f"5. profile of {r['runs']} paper runs: {shares}   [{args.profile}]", flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=2) + "\n")
     print(f"wrote {args.out}")

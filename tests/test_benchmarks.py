@@ -21,18 +21,18 @@ def _is_summary(s) -> bool:
 
 
 def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
-    out = tmp_path / "results.json"
+    out, profile = tmp_path / "results.json", tmp_path / "profile.txt"
     proc = subprocess.run(
-        [sys.executable, str(RUN), "--quick", "--out", str(out)],
+        [sys.executable, str(RUN), "--quick", "--out", str(out), "--profile", str(profile)],
         capture_output=True,
         text=True,
         timeout=600,
     )
     assert proc.returncode == 0, proc.stderr
-    for line in ("1. rhs:", "2. paper run:", "3. rhs for n links", "4. sweep of"):
+    for line in ("1. rhs:", "2. paper run:", "3. rhs for n links", "4. sweep of", "5. profile"):
         assert line in proc.stdout, proc.stdout
     results = json.loads(out.read_text())
-    assert set(results) == {"meta", "rhs", "run", "scaling", "sweep"}
+    assert set(results) == {"meta", "rhs", "run", "scaling", "sweep", "profile"}
     assert results["meta"]["quick"] is True
 
     rhs = results["rhs"]
@@ -58,3 +58,12 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
     assert sweep["runs"] == len(sweep["masses"]) >= 2
     for key in ("speedup_2_vs_1", "wall_1_process_s", "wall_2_processes_s"):
         assert _is_summary(sweep[key]), (key, sweep[key])
+
+    # The profile found the frames it sums (a missing one would give a share of 0).
+    prof = results["profile"]
+    assert prof["file"] == str(profile) and prof["runs"] >= 1
+    assert set(prof["share"]) == {"rhs", "solver_without_rhs", "post_processing", "other"}
+    for key in ("rhs", "solver_without_rhs", "post_processing"):
+        assert 0 < prof["share"][key] < 1, (key, prof["share"])
+    text = profile.read_text()
+    assert "DockingSystem.rhs" in text and "_robot_samples" in text
