@@ -304,7 +304,10 @@ def profile_run(path: Path, runs: int) -> dict:
         simulate(scenario)
     profiler.stop()
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(profiler.output_text(unicode=False, color=False))
+    # ffdock's frames stay in view when it is installed in site-packages, where
+    # pyinstrument would fold them away with the libraries.
+    show = {"show_regex": r".*[/\\]ffdock[/\\]"}
+    path.write_text(profiler.output_text(unicode=False, color=False, processor_options=show))
     root = profiler.last_session.root_frame()
     total, solver = _time_in(root, "simulate"), _time_in(root, "solve_ivp")
     rhs, post = _time_in(root, "rhs"), _time_in(root, "_build_result")
