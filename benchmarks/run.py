@@ -285,6 +285,10 @@ def bench_sweep(n_runs: int, repeats: int) -> dict:
 # --------------------------------------------------------------------------- 5. profile
 
 
+#: pyinstrument's sampling interval, s: about 300 samples per profiled paper run.
+PROFILE_INTERVAL_S = 1e-3
+
+
 def _time_in(frame, function: str) -> float:
     """Seconds pyinstrument spent in the outermost calls of ``function`` under ``frame``."""
     if frame.function == function:
@@ -298,7 +302,7 @@ def profile_run(path: Path, runs: int) -> dict:
 
     scenario = load_scenario("paper")
     simulate(scenario)  # warm-up
-    profiler = Profiler(interval=1e-3)
+    profiler = Profiler(interval=PROFILE_INTERVAL_S)
     profiler.start()
     for _ in range(runs):
         simulate(scenario)
@@ -317,7 +321,7 @@ def profile_run(path: Path, runs: int) -> dict:
         "post_processing": post / total,
         "other": (total - solver - post) / total,
     }
-    return {"file": str(path), "runs": runs, "interval_s": 1e-3, "share": share}
+    return {"file": str(path), "runs": runs, "interval_s": PROFILE_INTERVAL_S, "share": share}
 
 
 def _fmt(s: dict, unit: str = "", digits: int = 1) -> str:
