@@ -18,6 +18,7 @@ import numpy as np
 __all__ = [
     "FfdockError",
     "InputError",
+    "InstallError",
     "ModelError",
     "ScenarioError",
     "SimulationError",
@@ -50,6 +51,10 @@ class ModelError(InputError):
 
 class ScenarioError(InputError):
     """A scenario file or override cannot be used."""
+
+
+class InstallError(FfdockError, RuntimeError):
+    """ffdock is installed incompletely (its compiled extension is missing or does not load)."""
 
 
 class SimulationError(FfdockError, RuntimeError):

@@ -49,9 +49,9 @@ import pinocchio as pin
 from scipy.integrate import solve_ivp
 
 from . import dynamics as dy
-from .errors import InputError, SimulationError, SimulationInterrupted
-from .grasp import Contact, _contact_terms, _object_acceleration_terms, contact_force
-from .impedance import ClosedLoop, gamma, y_rate
+from .errors import InputError, InstallError, SimulationError, SimulationInterrupted
+from .grasp import Contact, _contact_terms, contact_force
+from .impedance import ClosedLoop, gamma
 from .io import atomic_write_bytes, atomic_write_text
 from .scenario import Scenario, scenario_to_dict
 
@@ -216,6 +216,15 @@ class DockingSystem:
         self._recent: list[tuple] = [(None, None, None, None)] * _CACHE_SIZE
         self._recent_next = 0
         self._grasp_v_ref = (sc.trajectory.A * self.squeeze).reshape(-1).tolist()
+        self._compiled_arguments = _compiled_rhs_arguments(self)
+        self._compiled = _compiled_rhs(self._compiled_arguments)
+        self._q = np.zeros(self.robot.nq)
+        data, lwa = self.loop.data, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        self._tip_jacobians = [  # J of both tips, then J_dot of both (6, nv each)
+            partial(get, self.robot.model, data, f, lwa)
+            for get in (pin.getFrameJacobian, pin.getFrameJacobianTimeVariation)
+            for f in self.robot.tip_frames
+        ]
 
     # ------------------------------------------------------------------ references
     def reference(self, t: float, phase: int) -> tuple[np.ndarray, np.ndarray]:
@@ -303,28 +312,35 @@ class DockingSystem:
                 )
             )
         values = (pos, vel, cs)
-        i = self._recent_next
-        self._recent[i] = (x, t, mode, values)  # holding x keeps its identity unique
-        self._recent_next = (i + 1) % _CACHE_SIZE
+        self._remember(x, t, mode, values)
         return values
 
     def rhs(self, t: float, x: np.ndarray, mode: Mode) -> np.ndarray:
-        """Time derivative of the whole state with the modes held (counted in ``nfev``)."""
+        """Time derivative of the whole state with the modes held (counted in ``nfev``).
+
+        One Pinocchio pass at ``x`` (``computeAllTerms``: M, h, the joint
+        Jacobians and their time variation; then the tips' frames and
+        Jacobians), then the compiled rest (:mod:`ffdock._rhs`): the contacts,
+        Eqs 14-15, the references, the closed loop and the object.
+        """
         self.nfev += 1
-        ap, loop, o = self.scenario.adaptive, self.loop, self._obj
-        xs = x.tolist()
-        loop._update(x, xs)
-        pos, _vel, (c0, c1) = self._contacts_at(t, x, xs, mode)
-        # Contact tuples: force_x, force_y, normal, ...
-        forces = [c0[0], c0[1], c1[0], c1[1]]
-        (s0, s1), y0, y1 = mode.swi, xs[o + 6], xs[o + 7]
-        gammas = [gamma(ap, c0[2], y0, s0), gamma(ap, c1[2], y1, s1)]
-        v_ref, a_ref = self._reference_values(t, mode.phase)
-        dx, _y, _e = loop._evaluate(xs, v_ref, a_ref, gammas, forces)
-        dx += xs[o + 3 : o + 6]  # object pose rate
-        dx += _object_acceleration_terms(self.scenario.object, xs[o], xs[o + 1], pos, forces)
-        dx += (y_rate(ap, c0[2], y0, s0), y_rate(ap, c1[2], y1, s1))
-        return np.array(dx)
+        model, data, nv, kernel = self.robot.model, self.loop.data, self.loop.nv, self._compiled
+        q = self._q
+        kernel.configuration(x, q)
+        pin.computeAllTerms(model, data, q, x[nv : 2 * nv])
+        pin.updateFramePlacements(model, data)
+        J0, J1, dJ0, dJ1 = (get() for get in self._tip_jacobians)
+        (s0, s1), (c0, c1) = mode.swi, mode.contact
+        dx = kernel.rhs(t, x, J0, J1, dJ0, dJ1, mode.phase, s0, s1, c0, c1)
+        terms = kernel.terms.tolist()
+        self._remember(x, t, mode, (terms[:4], terms[4:8], (terms[8:16], terms[16:])))
+        return dx
+
+    def _remember(self, x: np.ndarray, t: float, mode: Mode, values: tuple) -> None:
+        """Keep the contacts ``values`` at ``(t, x, mode)`` in the ring that events read."""
+        i = self._recent_next
+        self._recent[i] = (x, t, mode, values)  # holding x keeps its identity unique
+        self._recent_next = (i + 1) % _CACHE_SIZE
 
     def events(self, mode: Mode):
         """Solver event functions for a piece in ``mode``, and what each one means.
@@ -393,6 +409,68 @@ class DockingSystem:
             c = contact_force(cp, (pos[k], vel[k]), body, 0.5 * self.width, self.sides[k])
             touching.append(c.compression >= -1e-12 and c.switch >= -SWITCH_HYSTERESIS)
         return Mode(0, (0, 0), (touching[0], touching[1]))
+
+
+def _compiled_rhs(arguments: dict):
+    """The compiled rest of :meth:`DockingSystem.rhs`, :class:`ffdock._rhs.DockingRhs`."""
+    try:
+        from ._rhs import DockingRhs
+    except ImportError as exc:
+        raise InstallError(
+            f"ffdock's compiled right-hand side is not built ({exc}); install ffdock with pip "
+            "(it needs a C compiler), or run `python hatch_build.py` in a checkout"
+        ) from None
+    return DockingRhs(**arguments)
+
+
+def _compiled_rhs_arguments(system: DockingSystem) -> dict:
+    """The constants and live views of Pinocchio's data that ``DockingRhs`` is built from."""
+    loop, robot, sc = system.loop, system.robot, system.scenario
+    if robot.root != "planar" or len(robot.tips) != 2:
+        raise InputError(
+            "robot.urdf", f"has a {robot.root} root and {len(robot.tips)} tips",
+            "expected a planar root and two arms",
+        )  # fmt: skip
+    ctrl, fnd, ap, cp, tr = sc.controller, sc.foundation, sc.adaptive, sc.contact, sc.trajectory
+    data = loop.data
+    return dict(
+        nv=loop.nv,
+        nb=loop.nb,
+        q_f_offsets=[s_q_f.start for s_q_f, _, _ in loop.arm_slices],
+        obj_offset=system.layout.obj_pose.start,
+        size=system.layout.size,
+        M=data.M,
+        nle=data.nle,
+        tips=[data.oMf[f].translation for f in robot.tip_frames],
+        base=data.oMi[1].translation,
+        scale=loop._scale,
+        normals=loop._normals,
+        M_c=ctrl.M_c,
+        R_c=ctrl.R_c,
+        K_c=ctrl.K_c,
+        mu=ctrl.mu,
+        beta=ctrl.beta,
+        K_F=fnd.K_f,
+        R_F=fnd.R_f,
+        MF=loop.MF,
+        K_g=cp.K_g,
+        R_g=cp.R_g,
+        K_p=cp.K_p,
+        R_p=cp.R_p,
+        half_width=0.5 * system.width,
+        sides=system.sides,
+        F_lim=ap.F_lim,
+        K_ini=ap.K_ini,
+        K_GP=ap.K_GP,
+        K_GI=ap.K_GI,
+        tau_r=ap.tau_r,
+        obj_mass=sc.object.mass,
+        obj_inertia=sc.object.inertia,
+        grasp_v_ref=system._grasp_v_ref,
+        R=tr.R,
+        omega=tr.omega,
+        t0=tr.t0,
+    )
 
 
 # --------------------------------------------------------------------------- result
