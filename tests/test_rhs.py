@@ -13,14 +13,17 @@ bit for bit.
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+import ffdock
 from ffdock import dynamics as dy
 from ffdock._rhs import DockingRhs
+from ffdock.errors import InstallError
 from ffdock.grasp import contact_force, object_acceleration
 from ffdock.impedance import gamma, y_rate
 from ffdock.scenario import load_scenario
@@ -179,3 +182,10 @@ def test_kernel_reports_a_non_finite_derivative_by_entry():
     no_contact = Mode(0, (0, 0), (False, False))  # so that nothing else sees it
     with pytest.raises(FloatingPointError, match=f"entry {system.layout.obj_pose.start}\\)"):
         system.rhs(0.0, x, no_contact)
+
+
+def test_a_missing_extension_is_an_install_error_that_says_how_to_build_it(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ffdock._rhs", None)  # makes the import fail ...
+    monkeypatch.delattr(ffdock, "_rhs")  # ... once the package has no such attribute either
+    with pytest.raises(InstallError, match="not built.*hatch_build.py"):
+        DockingSystem(load_scenario("paper"))

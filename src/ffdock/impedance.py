@@ -209,9 +209,11 @@ class ClosedLoop:
     One evaluation is one Pinocchio pass (``computeAllTerms``: M, h, the joint
     Jacobians and their time variation), the tips' frames and Jacobians
     (:meth:`kinematics`), then one LAPACK solve (:meth:`derivative`). At this
-    size an evaluation costs the number of Python-level calls, not arithmetic
-    (``benchmarks/``): the per-arm algebra is done on Python floats, the rest in
-    buffers allocated once here and in live views of Pinocchio's data.
+    size an evaluation costs the number of Python-level calls, not arithmetic:
+    the per-arm algebra is done on Python floats, the rest in buffers allocated
+    once here and in live views of Pinocchio's data. The docking simulator's
+    right-hand side does the same algebra compiled (:mod:`ffdock._rhs`), and is
+    tested against :meth:`derivative`.
 
     Parameters
     ----------

@@ -31,6 +31,17 @@ integration restarts. A non-terminal event records where the normal force
 crosses the crush limit. A mode switch fires where its function has passed zero
 by :data:`SWITCH_HYSTERESIS` (1e-9 N), so that round-off where a piece starts,
 on the zero that began it, cannot switch the mode straight back.
+
+The right-hand side
+-------------------
+:meth:`DockingSystem.rhs` makes one Pinocchio pass in Python and hands the
+rest of the evaluation to :class:`ffdock._rhs.DockingRhs`, compiled from
+Cython: the contacts of :mod:`ffdock.grasp`, Eqs 14-15 of
+:mod:`ffdock.impedance`, the references of Eqs 16-19, the closed loop of
+:class:`ffdock.impedance.ClosedLoop` and the object's motion. Those Python
+functions define it; ``tests/test_rhs.py`` checks the compiled one against
+their composition. Events, diagnostics and post-processing use the Python
+functions directly.
 """
 
 from __future__ import annotations
@@ -414,13 +425,19 @@ class DockingSystem:
 def _compiled_rhs(arguments: dict):
     """The compiled rest of :meth:`DockingSystem.rhs`, :class:`ffdock._rhs.DockingRhs`."""
     try:
-        from ._rhs import DockingRhs
+        from . import _rhs
     except ImportError as exc:
         raise InstallError(
             f"ffdock's compiled right-hand side is not built ({exc}); install ffdock with pip "
             "(it needs a C compiler), or run `python hatch_build.py` in a checkout"
         ) from None
-    return DockingRhs(**arguments)
+    # In a checkout the source sits beside the built module (wheels leave it out).
+    source, built = Path(__file__).with_name("_rhs.pyx"), Path(_rhs.__file__)
+    if source.exists() and source.stat().st_mtime > built.stat().st_mtime:
+        raise InstallError(
+            f"{built.name} is older than {source.name}: rebuild it with `python hatch_build.py`"
+        )
+    return _rhs.DockingRhs(**arguments)
 
 
 def _compiled_rhs_arguments(system: DockingSystem) -> dict:
