@@ -259,7 +259,7 @@ cdef class DockingRhs:
         if info != 0:
             raise np.linalg.LinAlgError(f"mass matrix not positive definite (LAPACK dpotrf info {info})")
         dpotrs(&lower, &nv, &nrhs, &L[0, 0], &nv, &B[0, 0], &nv, &info)
-        # Per arm, the foundation's and the effort's rows (ClosedLoop._arm_rows_planar).
+        # Per arm, the foundation's and the effort's rows (ClosedLoop._foundation_jacobian, _evaluate).
         cdef double bx = self.base[0], by = self.base[1]
         cdef double g1, cd, sd, rx, ry, rho_x, rho_y, wx, wy, wfx, wfy, n0, n1, n_r, n_vtf, n_drift
         cdef double e[4]

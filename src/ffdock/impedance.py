@@ -30,7 +30,6 @@ from functools import partial
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lapack
 
 from . import dynamics as dy
 from .errors import NONNEGATIVE, POSITIVE, InputError, check_fields
@@ -49,7 +48,6 @@ __all__ = [
 ]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_dgesv = lapack.dgesv
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -208,12 +206,11 @@ class ClosedLoop:
 
     One evaluation is one Pinocchio pass (``computeAllTerms``: M, h, the joint
     Jacobians and their time variation), the tips' frames and Jacobians
-    (:meth:`kinematics`), then one LAPACK solve (:meth:`derivative`). At this
-    size an evaluation costs the number of Python-level calls, not arithmetic:
-    the per-arm algebra is done on Python floats, the rest in buffers allocated
-    once here and in live views of Pinocchio's data. The docking simulator's
-    right-hand side does the same algebra compiled (:mod:`ffdock._rhs`), and is
-    tested against :meth:`derivative`.
+    (:meth:`kinematics`), then one linear system for the accelerations, the
+    foundations' accelerations and the efforts together (:meth:`derivative`),
+    written here block by block as the equations read. This is the definition;
+    the docking simulator's right-hand side does the same algebra compiled
+    (:mod:`ffdock._rhs`) and is tested against it.
 
     Parameters
     ----------
@@ -258,8 +255,8 @@ class ClosedLoop:
         fp = foundation
         self.MF = np.array([fp.M_f, fp.M_f, fp.I_f] if self.nf == 3 else [fp.M_f])
         self.KF, self.RF = fp.K_f, fp.R_f
-        # State layout of this block.
-        nv, nb, nf, d, na = self.nv, self.nb, self.nf, self.d, self.n_arms
+        # State layout of this block: qm, v, then per arm (q_f, q_f_dot, z).
+        nv, nf, d, na = self.nv, self.nf, self.d, self.n_arms
         self.size = 2 * nv + na * (2 * nf + d)
         self.arm_slices = []
         off = 2 * nv
@@ -275,77 +272,29 @@ class ClosedLoop:
         # Unknowns y = [v_dot (nv), q_f_ddot of every arm (nf each), nu of every arm (d each)]
         # with nu = -mu u, the task force's opposite, so that the robot's rows take J_theta^T
         # as it is; the equations are in the same order: robot, foundations, efforts.
-        mu, beta = controller.mu, controller.beta
         self.ny = nv + na * (nf + d)
-        yu = self._yu = nv + na * nf  # where the efforts start
+        self._yu = nv + na * nf  # where the efforts start
         self._y_slices = [
-            (slice(nv + k * nf, nv + (k + 1) * nf), slice(yu + k * d, yu + (k + 1) * d))
+            (slice(nv + k * nf, nv + (k + 1) * nf), slice(self._yu + k * d, self._yu + (k + 1) * d))
             for k in range(na)
         ]
-        # The system A y = b. The entries that never change are written here, once;
-        # the blocks that change are views, filled in place.
-        A = self._A = np.zeros((self.ny, self.ny))
-        self._b = np.zeros(self.ny)
-        for yq, yu_k in self._y_slices:
-            A[yq, yq] = np.diag(self.MF)  # M_F q_f_ddot
-            A[yq.start : yq.start + d, yu_k] = (beta / mu) * np.eye(d)  # -beta J_f^T u
-            A[yu_k, yu_k] = (-1.0 / mu) * np.eye(d)  # u
-        self._A_M = A[:nv, :nv]  # M
-        self._A_robot_u = A[nb:nv, yu:]  # J_theta^T (times nu = -mu u)
-        self._A_effort_v = A[yu:, :nv]  # M_c A_m
-        self._b_robot = self._b[:nv]
-        # A_m = J diag(scale): alpha weighs the base columns (Eq 1).
+        # A_m = J diag(scale): alpha weighs the base columns of the measured velocity (Eq 1).
         self._scale = np.ones(nv)
-        self._scale[:nb] = controller.alpha
-        self._Mc_scale = controller.M_c * self._scale
-        self._alpha_one = controller.alpha == 1.0
-        self._Am_is_J = self._alpha_one and controller.M_c == 1.0
-        # Buffers that _update() fills. _JdJ stacks the tip Jacobians J (rows k d .. k d + d
-        # are arm k's) over their time variations; the tips _pos, their velocities
-        # _vel = J v, _vel_base = J_base v_base (the base's part of _vel) and
-        # _Am_v = [A_m v, A_m_dot v] are flat lists of floats.
+        self._scale[: self.nb] = controller.alpha
         self._planar = robot.root == "planar"
-        n = self._n_tip = na * d
-        self._JdJ = np.zeros((2 * n, nv))
-        self._J = self._JdJ[:n]
-        self._J_base, self._J_theta_T = self._J[:, :nb], self._J[:, nb:].T
-        self._pos: list = []
-        self._vel: list = []
-        self._vel_base: list = []
-        self._Am_v: list = []
-        # Per arm: the state offset of q_f and the normal; and the flat indices in A of
-        # the entries that _arm_rows() writes, in its order.
-        self._arm_constants = [
-            (s[0].start, n) for s, n in zip(self.arm_slices, self._normals, strict=True)
-        ]
-        self._A_flat = A.reshape(-1)
-        entries = []
-        for yq, yu_k in self._y_slices:
-            rq, ru = yq.start, yu_k.start
-            if nf == 3:
-                entries += [(rq + 2, ru), (rq + 2, ru + 1)]
-                entries += [(ru + i, rq + j) for i in range(2) for j in range(3)]
-            else:
-                entries.append((ru, rq))
-        self._A_entries = np.array([r * self.ny + c for r, c in entries])
-        c = controller
-        self._gains = (c.M_c, c.R_c, c.K_c, c.beta / c.mu, self.KF, self.RF)
-        self._arm_rows = self._arm_rows_planar if self.nf == 3 else self._arm_rows_1dof
-        # Where each arm's q_f_dot, q_f_ddot and e come from: the state, y and the errors.
-        self._dx_arm_sources = [
-            (s[1], yq, slice(k * d, (k + 1) * d))
-            for k, (s, (yq, _)) in enumerate(zip(self.arm_slices, self._y_slices, strict=True))
-        ]
-        # Live views into self.data, refreshed by the Pinocchio calls of _update().
-        self._M, self._nle = self.data.M, self.data.nle
-        self._tip_translation = [self.data.oMf[f].translation[:d] for f in robot.tip_frames]
         self._tip_jacobians = [  # J of every tip, then J_dot of every tip (LOCAL_WORLD_ALIGNED)
             partial(get, self.model, self.data, f, _LWA)
             for get in (pin.getFrameJacobian, pin.getFrameJacobianTimeVariation)
             for f in robot.tip_frames
         ]
-        self._base_translation = self.data.oMi[1].translation[:2]
         self._full_M = _fills_full_mass_matrix(self.model)
+        # What _update() leaves: J and J_dot of the tips (n_arms d, nv), the tips _pos and their
+        # velocities _vel (flat lists, as the simulator's contacts read them), and the system
+        # A y = b that _evaluate() solved last.
+        self._J = self._J_dot = np.zeros((na * d, nv))
+        self._pos: list = []
+        self._vel: list = []
+        self._A = np.zeros((self.ny, self.ny))
         self._x = None
 
     # ------------------------------------------------------------------ helpers
@@ -366,114 +315,75 @@ class ClosedLoop:
 
         Leaves in ``self.data`` what :meth:`derivative` needs (mass matrix,
         nonlinear effects, tip Jacobians and their time variation), so a
-        simulator calls this once, computes its contact forces from the tips,
-        then calls :meth:`derivative`.
+        caller computes its contact forces from the tips, then calls
+        :meth:`derivative`.
         """
         self._update(x)
         shape = (self.n_arms, self.d)
         return np.reshape(self._pos, shape), np.reshape(self._vel, shape)
 
-    def _update(self, x: np.ndarray, xs: list | None = None) -> None:
-        """:meth:`kinematics` into the buffers (``xs`` is ``x.tolist()`` if the caller has it)."""
-        model, data, nv, JdJ = self.model, self.data, self.nv, self._JdJ
-        q, v = self._q_from_list(x.tolist() if xs is None else xs), x[nv : 2 * nv]
+    def _update(self, x: np.ndarray) -> None:
+        """:meth:`kinematics` into ``_J``, ``_J_dot``, ``_pos`` and ``_vel``."""
+        model, data, nv, d = self.model, self.data, self.nv, self.d
+        v = x[nv : 2 * nv]
         # One pass for M, h, the joint Jacobians and their time variation (and more).
-        pin.computeAllTerms(model, data, q, v)
+        pin.computeAllTerms(model, data, self.configuration(x), v)
         pin.updateFramePlacements(model, data)
-        np.concatenate([tip_jacobian()[: self.d] for tip_jacobian in self._tip_jacobians], out=JdJ)
-        products = JdJ.dot(v).tolist()  # [J v, J_dot v]
-        self._vel = products[: self._n_tip]
-        self._vel_base = self._J_base.dot(v[: self.nb]).tolist()  # the base's part of _vel
-        self._Am_v = products if self._alpha_one else JdJ.dot(v * self._scale).tolist()
-        self._pos = self._tips_from_views()
+        jacobians = [tip_jacobian()[:d] for tip_jacobian in self._tip_jacobians]
+        n = self.n_arms
+        self._J, self._J_dot = np.vstack(jacobians[:n]), np.vstack(jacobians[n:])
+        self._pos = self._tips_from_data()
+        self._vel = (self._J @ v).tolist()
         self._x = x
 
     def _update_tips(self, x: np.ndarray, xs: list) -> None:
         """Only the tips ``_pos`` and ``_vel``: the cheap kinematics that contacts need."""
         model, data, d = self.model, self.data, self.d
-        pin.forwardKinematics(model, data, self._q_from_list(xs), x[self.nv : 2 * self.nv])
+        pin.forwardKinematics(model, data, self.configuration(x), x[self.nv : 2 * self.nv])
         pin.updateFramePlacements(model, data)
-        self._pos = self._tips_from_views()
+        self._pos = self._tips_from_data()
         self._vel = [
             c
             for f in self.robot.tip_frames
             for c in pin.getFrameVelocity(model, data, f, _LWA).linear[:d].tolist()
         ]
-        self._x = None  # the buffers of _update() are not at x
+        self._x = None  # _J and _J_dot are not at x
 
-    def _tips_from_views(self) -> list:
-        """The tip positions as a flat list, from the live views of ``data.oMf``."""
-        pos = []
-        for t in self._tip_translation:
-            pos += t.tolist()
-        return pos
+    def _tips_from_data(self) -> list:
+        """The tip positions as a flat list, from ``data.oMf``."""
+        return [c for f in self.robot.tip_frames for c in self.data.oMf[f].translation[: self.d]]
 
-    def _q_from_list(self, xs: list) -> np.ndarray:
-        """Pinocchio's q from the state as a list."""
-        if self._planar:
-            phi = xs[2]
-            return np.array([xs[0], xs[1], math.cos(phi), math.sin(phi), *xs[3 : self.nv]])
-        return np.array(xs[: self.nv])
+    def _mass_matrix(self) -> np.ndarray:
+        """M from ``data``, whole (Pinocchio's algorithms write its upper triangle only)."""
+        M = self.data.M
+        return M.copy() if self._full_M else np.triu(M) + np.triu(M, 1).T
 
-    def _arm_rows_planar(self, xs: list, gammas: list, v_ref: list, a_ref: list):
-        """The foundations' and the efforts' rows in the plane (d = 2, nf = 3), on floats.
+    def _foundation_jacobian(self, k: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Arm ``k``'s foundation Jacobian ``J_f`` (d, nf) and its drift ``J_f_dot q_f_dot`` (d,).
 
-        Writes the entries of ``_A`` that depend on the state and on gamma (at
-        ``_A_entries``, eight per arm) and returns the right-hand sides
-        ``b[nv:]`` and the velocity errors ``e`` (flat lists). ``xs`` is the
-        state as a list of floats.
+        ``v_tf = J_f q_f_dot`` is the tip velocity the foundation's motion makes
+        with the arm locked (Eqs 12-13). In the plane ``J_f = [[1, 0, -rho_y],
+        [0, 1, rho_x]]`` with the lever ``rho`` from the base's centre of mass
+        to the tip, in the foundation's frame (turned by ``phi_f - phi``); the
+        lever turns with ``phi_f`` and with the joints' share ``w`` of the tip's
+        velocity, so ``J_f_dot q_f_dot = -phi_f_dot^2 rho + phi_f_dot (-w_y, w_x)``.
+        In one DOF ``J_f = 1`` and there is no drift.
         """
-        Am_v, vel, vb, pos, nt = self._Am_v, self._vel, self._vel_base, self._pos, self._n_tip
-        M_c, R_c, K_c, c_beta, KF, RF = self._gains
-        bx, by = self._base_translation.tolist()
-        phi = xs[2]
-        entries, b_q, b_u, e = [], [], [], []
-        for k, (o, (n0, n1)) in enumerate(self._arm_constants):
-            i, g1 = 2 * k, 1.0 - gammas[k]
-            xf, yf, phi_f, xf_d, yf_d, phi_f_d, z0, z1 = xs[o : o + 8]
-            # The lever rho of Eq 12 (tip from the base CoM) and the joint-driven tip
-            # velocity w, both turned from the world into the foundation's frame.
-            cd, sd = math.cos(phi_f - phi), math.sin(phi_f - phi)
-            rx, ry = pos[i] - bx, pos[i + 1] - by
-            rho_x, rho_y = cd * rx - sd * ry, sd * rx + cd * ry
-            wx, wy = vel[i] - vb[i], vel[i + 1] - vb[i + 1]  # joint-driven tip velocity
-            wfx, wfy = cd * wx - sd * wy, sd * wx + cd * wy
-            # J_f = [[1, 0, -rho_y], [0, 1, rho_x]] (Eqs 12-13); its drift J_f_dot q_f_dot
-            # is -phi_f_dot^2 rho + phi_f_dot (-wfy, wfx).
-            n_r = n1 * rho_x - n0 * rho_y  # n . (J_f's rotation column)
-            n_vtf = n0 * xf_d + n1 * yf_d + n_r * phi_f_d  # n . J_f q_f_dot
-            n_drift = phi_f_d * (n1 * wfx - n0 * wfy - phi_f_d * (n0 * rho_x + n1 * rho_y))
-            # Foundation rotation row, effort columns: -beta J_f^T u = (beta / mu) J_f^T nu;
-            # effort rows, foundation columns: M_c (1 - g) P J_f = M_c (1 - g) n [n0, n1, n_r].
-            m0, m1 = M_c * g1 * n0, M_c * g1 * n1
-            entries += (-c_beta * rho_y, c_beta * rho_x)
-            entries += (m0 * n0, m0 * n1, m0 * n_r, m1 * n0, m1 * n1, m1 * n_r)
-            # e = v_ref - A_m v - (1 - g) P J_f q_f_dot; Am_v[nt:] is A_m_dot v.
-            e0 = v_ref[i] - Am_v[i] - g1 * n0 * n_vtf
-            e1 = v_ref[i + 1] - Am_v[i + 1] - g1 * n1 * n_vtf
-            e += (e0, e1)
-            b_u += (
-                M_c * (a_ref[i] - Am_v[nt + i] - g1 * n0 * n_drift) + R_c * e0 + K_c * z0,
-                M_c * (a_ref[i + 1] - Am_v[nt + i + 1] - g1 * n1 * n_drift) + R_c * e1 + K_c * z1,
-            )
-            b_q += (-KF * xf - RF * xf_d, -KF * yf - RF * yf_d, -KF * phi_f - RF * phi_f_d)
-        self._A_flat[self._A_entries] = entries
-        return b_q + b_u, e
-
-    def _arm_rows_1dof(self, xs: list, gammas: list, v_ref: list, a_ref: list):
-        """:meth:`_arm_rows_planar` in one DOF (d = nf = 1): ``J_f = 1``, no drift."""
-        M_c, R_c, K_c, _, KF, RF = self._gains
-        entries, b_q, b_u, e = [], [], [], []
-        for k, (o, (n0,)) in enumerate(self._arm_constants):
-            xf, xf_d, z0 = xs[o : o + 3]
-            g1 = 1.0 - gammas[k]
-            entries.append(M_c * g1 * n0 * n0)  # effort row, foundation column
-            e0 = v_ref[k] - self._Am_v[k] - g1 * n0 * (n0 * xf_d)
-            e.append(e0)
-            b_u.append(M_c * (a_ref[k] - self._Am_v[self._n_tip + k]) + R_c * e0 + K_c * z0)
-            b_q.append(-KF * xf - RF * xf_d)
-        self._A_flat[self._A_entries] = entries
-        return b_q + b_u, e
+        if self.nf == 1:
+            return np.ones((1, 1)), np.zeros(1)
+        s_qf, s_qfd, _ = self.arm_slices[k]
+        rows = slice(self.d * k, self.d * (k + 1))
+        phi_f, phi_f_dot = x[s_qf][2], x[s_qfd][2]
+        turn = _rotation(phi_f - x[2])
+        base = self.data.oMi[1].translation[:2]
+        rho = turn @ (np.asarray(self._pos[rows]) - base)
+        v = x[self.nv : 2 * self.nv]
+        w = turn @ (
+            self._J[rows, self.nb :] @ v[self.nb :]
+        )  # the joints' share of the tip velocity
+        J_f = np.array([[1.0, 0.0, -rho[1]], [0.0, 1.0, rho[0]]])
+        drift = -(phi_f_dot**2) * rho + phi_f_dot * np.array([-w[1], w[0]])
+        return J_f, drift
 
     # ------------------------------------------------------------------ the ODE
     def derivative(
@@ -508,79 +418,95 @@ class ClosedLoop:
         numpy.ndarray or (numpy.ndarray, dict)
             Derivative of the closed-loop block, (``self.size``,).
         """
-        xs = x.tolist()
         if x is not self._x:
-            self._update(x, xs)
-        n = self.n_arms * self.d
-        forces = None
-        if tip_forces is not None:
-            forces = np.asarray(tip_forces, dtype=float).reshape(n)
+            self._update(x)
+        shape = (self.n_arms, self.d)
+        forces = np.zeros(shape) if tip_forces is None else np.asarray(tip_forces, dtype=float)
         dx, y, e = self._evaluate(
-            xs,
-            np.asarray(v_ref, dtype=float).reshape(n).tolist(),
-            np.asarray(a_ref, dtype=float).reshape(n).tolist(),
+            x,
+            np.asarray(v_ref, dtype=float).reshape(shape),
+            np.asarray(a_ref, dtype=float).reshape(shape),
             [float(g) for g in gammas],
-            forces,
+            forces.reshape(shape),
         )
-        dx = np.array(dx)
         if not diagnostics:
             return dx
-        mu, nb = self.controller.mu, self.nb
-        task_force = -y[self._yu :].reshape(self.n_arms, self.d)  # mu u = -nu
+        task_force = -y[self._yu :].reshape(shape)  # mu u = -nu
         tau = np.zeros(self.nv)
-        tau[nb:] = self._J_theta_T @ task_force.reshape(-1)
-        errors = np.reshape(e, (self.n_arms, self.d))
-        return dx, {"u": task_force / mu, "e": errors, "tau": tau, "task_force": task_force}
+        tau[self.nb :] = self._J[:, self.nb :].T @ task_force.reshape(-1)
+        return dx, {
+            "u": task_force / self.controller.mu,
+            "e": e,
+            "tau": tau,
+            "task_force": task_force,
+        }
 
-    def _evaluate(self, xs: list, v_ref: list, a_ref: list, gammas: list, forces):
-        """:meth:`derivative` on the state whose :meth:`_update` ran last.
+    def _evaluate(self, x, v_ref, a_ref, gammas, forces):
+        """:meth:`derivative` on the state whose :meth:`_update` ran last (arrays (n_arms, d)).
 
-        ``xs`` is that state as a list; ``v_ref``, ``a_ref`` (flat, n_arms d)
-        and ``gammas`` are lists of floats; ``forces`` is a flat list or array
-        (n_arms d) or None.
-        Returns the derivative of the closed-loop block as a list, the solution
-        ``y`` of the linear system and the velocity errors ``e`` (flat list).
+        Returns the derivative of the closed-loop block, the solution ``y`` of
+        the linear system and the velocity errors ``e`` (n_arms, d).
 
         The unknowns ``y = [v_dot, q_f_ddot (each arm), nu = -mu u (each arm)]`` solve
 
         - robot: ``M v_dot - sum_k J_theta,k^T mu u_k = -h + sum_k J_k^T f_k``;
         - foundations: ``M_F q_f_ddot - beta J_f^T u = -K_F q_f - R_F q_f_dot``;
         - efforts: ``u + M_c (A_m v_dot + (1-g) P J_f q_f_ddot)
-          = M_c (a_ref - A_m_dot v - (1-g) P J_f_dot q_f_dot) + R_c e + K_c z``.
+          = M_c (a_ref - A_m_dot v - (1-g) P J_f_dot q_f_dot) + R_c e + K_c z``,
+
+        with ``e = v_ref - A_m v - (1-g) P J_f q_f_dot`` and ``A_m = J diag(scale)``.
         """
-        nv, A = self.nv, self._A
-        # Robot rows and the efforts' robot columns (views into A and b).
-        if self._full_M:
-            self._A_M[:] = self._M
-        else:
-            self._A_M[:] = np.triu(self._M) + np.triu(self._M, 1).T
-        self._A_robot_u[:] = self._J_theta_T
-        if self._Am_is_J:
-            self._A_effort_v[:] = self._J
-        else:
-            np.multiply(self._J, self._Mc_scale, out=self._A_effort_v)
-        if forces is None:
-            np.negative(self._nle, out=self._b_robot)
-        else:
-            np.subtract(np.dot(forces, self._J), self._nle, out=self._b_robot)
-        # Per arm, on floats: the foundations' and the efforts' rows.
-        self._b[nv:], e = self._arm_rows(xs, gammas, v_ref, a_ref)
-        _lu, _piv, y, info = _dgesv(A, self._b)
-        if info != 0:
-            raise np.linalg.LinAlgError(f"singular closed-loop system (LAPACK dgesv info {info})")
+        c, nv, nb, d = self.controller, self.nv, self.nb, self.d
+        v = x[nv : 2 * nv]
+        J = self._J
+        A_m, A_m_dot = J * self._scale, self._J_dot * self._scale
+        A = np.zeros((self.ny, self.ny))
+        b = np.zeros(self.ny)
+        # Robot rows: only the joints are actuated, by J_theta^T mu u = -J_theta^T nu.
+        A[:nv, :nv] = self._mass_matrix()
+        A[nb:nv, self._yu :] = J[:, nb:].T
+        b[:nv] = J.T @ forces.reshape(-1) - self.data.nle
+        e = np.empty((self.n_arms, d))
+        for k, ((s_qf, s_qfd, s_z), (yq, yu)) in enumerate(
+            zip(self.arm_slices, self._y_slices, strict=True)
+        ):
+            rows = slice(d * k, d * (k + 1))
+            J_f, drift = self._foundation_jacobian(k, x)
+            q_f, q_f_dot, z = x[s_qf], x[s_qfd], x[s_z]
+            gP = (1.0 - gammas[k]) * self.P[k]
+            e[k] = v_ref[k] - A_m[rows] @ v - gP @ (J_f @ q_f_dot)
+            # Foundation rows: M_F q_f_ddot + (beta / mu) J_f^T nu = -K_F q_f - R_F q_f_dot.
+            A[yq, yq] = np.diag(self.MF)
+            A[yq, yu] = (c.beta / c.mu) * J_f.T
+            b[yq] = -self.KF * q_f - self.RF * q_f_dot
+            # Effort rows: M_c A_m v_dot + M_c (1-g) P J_f q_f_ddot - nu / mu = ...
+            A[yu, :nv] = c.M_c * A_m[rows]
+            A[yu, yq] = c.M_c * gP @ J_f
+            A[yu, yu] = (-1.0 / c.mu) * np.eye(d)
+            b[yu] = c.M_c * (a_ref[k] - A_m_dot[rows] @ v - gP @ drift) + c.R_c * e[k] + c.K_c * z
+        self._A = A
+        try:
+            y = np.linalg.solve(A, b)
+        except np.linalg.LinAlgError as exc:
+            raise np.linalg.LinAlgError(f"singular closed-loop system ({exc})") from None
         # The derivative: configuration rate, v_dot, then per arm q_f_dot, q_f_ddot, e.
-        ys = y.tolist()
         if self._planar:
-            c, s, v0, v1 = math.cos(xs[2]), math.sin(xs[2]), xs[nv], xs[nv + 1]
-            dx = [c * v0 - s * v1, s * v0 + c * v1, *xs[nv + 2 : 2 * nv]]
+            c_phi, s_phi = math.cos(x[2]), math.sin(x[2])
+            rate = [[c_phi * v[0] - s_phi * v[1], s_phi * v[0] + c_phi * v[1]], v[2:]]
         else:
-            dx = xs[nv : 2 * nv]
-        dx += ys[:nv]
-        for sqd, sq_ddot, se in self._dx_arm_sources:
-            dx += xs[sqd]
-            dx += ys[sq_ddot]
-            dx += e[se]
-        return dx, y, e
+            rate = [v]
+        parts = [*rate, y[:nv]]
+        for k, ((_, s_qfd, _), (yq, _)) in enumerate(
+            zip(self.arm_slices, self._y_slices, strict=True)
+        ):
+            parts += [x[s_qfd], y[yq], e[k]]
+        return np.concatenate(parts), y, e
+
+
+def _rotation(angle: float) -> np.ndarray:
+    """The planar rotation matrix (2, 2) by ``angle`` rad."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
 
 
 def load_one_dof_robot() -> dy.Robot:
