@@ -189,3 +189,18 @@ def test_a_missing_extension_is_an_install_error_that_says_how_to_build_it(monke
     monkeypatch.delattr(ffdock, "_rhs")  # ... once the package has no such attribute either
     with pytest.raises(InstallError, match="not built.*hatch_build.py"):
         DockingSystem(load_scenario("paper"))
+
+
+def test_kernel_checks_sizes_before_its_unchecked_loops():
+    """Its loops run without bounds checks, so a wrong size must stop at the door, not read past."""
+    system = DockingSystem(load_scenario("paper"))
+    kernel, x, nv = system._compiled, system.initial_state(), system.loop.nv
+    jac, narrow = np.zeros((6, nv)), np.zeros((6, nv - 1))
+    with pytest.raises(ValueError, match=f"x has {x.size - 1} entries, expected {x.size}"):
+        kernel.rhs(0.0, x[:-1], jac, jac, jac, jac, 0, 0, 0, True, True)
+    with pytest.raises(ValueError, match=f"a Jacobian is 6 x {nv - 1}"):
+        kernel.rhs(0.0, x, jac, jac, jac, narrow, 0, 0, 0, True, True)
+    with pytest.raises(ValueError, match="inconsistent sizes"):
+        DockingRhs(**{**system._compiled_arguments, "nle": np.zeros(nv - 1)})
+    with pytest.raises(ValueError, match="q must have"):
+        kernel.configuration(x, np.zeros(nv))

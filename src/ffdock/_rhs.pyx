@@ -100,6 +100,12 @@ cdef class DockingRhs:
         self.M, self.nle, self.base = M, nle, base
         self.tip0, self.tip1 = tips
         self.scale = np.array(scale, dtype=float)
+        # The loops below do not check bounds: check the sizes once, here and in rhs().
+        if (self.M.shape[0] != nv or self.M.shape[1] != nv or self.nle.shape[0] != nv
+                or self.scale.shape[0] != nv or self.tip0.shape[0] < D or self.tip1.shape[0] < D
+                or self.base.shape[0] < D or not 0 <= nb <= nv or obj_offset + 8 > size
+                or any(not 2 * nv <= o <= obj_offset - 2 * NF - D for o in q_f_offsets)):
+            raise ValueError("DockingRhs: inconsistent sizes of M, nle, scale, tips, base or the layout")
         self.alpha_one = bool(np.all(self.scale.base == 1.0))
         for k in range(N_ARMS):
             self.q_f[k] = q_f_offsets[k]
@@ -126,18 +132,27 @@ cdef class DockingRhs:
         """Write Pinocchio's ``q`` (nq,) of the robot's state into ``q``: the planar root's
         angle as (cos, sin), as :func:`ffdock.dynamics.configuration` does."""
         cdef int j
+        if x.shape[0] < self.nv or q.shape[0] != self.nv + 1:
+            raise ValueError(f"DockingRhs.configuration: q must have {self.nv + 1} entries")
         q[0], q[1], q[2], q[3] = x[0], x[1], cos(x[2]), sin(x[2])
         for j in range(3, self.nv):
             q[j + 1] = x[j]
 
-    def rhs(self, double t, const double[::1] x, J0, J1, dJ0, dJ1, int phase,
-            int swi0, int swi1, bint on0, bint on1):
+    def rhs(self, double t, const double[::1] x, const double[:, :] J0, const double[:, :] J1,
+            const double[:, :] dJ0, const double[:, :] dJ1, int phase, int swi0, int swi1,
+            bint on0, bint on1):
         """The state's time derivative (a new array) in the mode ``(phase, swi, contact)``.
 
         ``J0, J1, dJ0, dJ1``: the tips' Jacobians and their time variations
         (6, nv), LOCAL_WORLD_ALIGNED, from the Pinocchio pass at ``x``.
         """
         cdef int i
+        if x.shape[0] != self.size:
+            raise ValueError(f"DockingRhs.rhs: x has {x.shape[0]} entries, expected {self.size}")
+        self._check_jacobian(J0)
+        self._check_jacobian(J1)
+        self._check_jacobian(dJ0)
+        self._check_jacobian(dJ1)
         dx = np.empty(self.size)
         cdef double[::1] out = dx
         cdef double f[4]
@@ -150,6 +165,12 @@ cdef class DockingRhs:
             if not isfinite(out[i]):
                 raise FloatingPointError(f"non-finite state derivative (entry {i})")
         return dx
+
+    cdef int _check_jacobian(self, const double[:, :] Jk) except -1:
+        if Jk.shape[0] < D or Jk.shape[1] != self.nv:
+            raise ValueError(f"DockingRhs.rhs: a Jacobian is {Jk.shape[0]} x {Jk.shape[1]}, "
+                             f"expected (>= {D}) x {self.nv}")
+        return 0
 
     cdef void _kinematics(self, const double[::1] x, const double[:, :] Jk, const double[:, :] dJk,
                           int k):
