@@ -229,13 +229,7 @@ class DockingSystem:
         self._grasp_v_ref = (sc.trajectory.A * self.squeeze).reshape(-1).tolist()
         self._compiled_arguments = _compiled_rhs_arguments(self)
         self._compiled = _compiled_rhs(self._compiled_arguments)
-        self._q = np.zeros(self.robot.nq)
-        data, lwa = self.loop.data, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        self._tip_jacobians = [  # J of both tips, then J_dot of both (6, nv each)
-            partial(get, self.robot.model, data, f, lwa)
-            for get in (pin.getFrameJacobian, pin.getFrameJacobianTimeVariation)
-            for f in self.robot.tip_frames
-        ]
+        self._q = np.zeros(self.robot.nq)  # Pinocchio's q, written by the kernel
 
     # ------------------------------------------------------------------ references
     def reference(self, t: float, phase: int) -> tuple[np.ndarray, np.ndarray]:
@@ -280,7 +274,7 @@ class DockingSystem:
         return np.reshape(pos, (2, 2)), np.reshape(vel, (2, 2)), contacts
 
     def _contact_values(self, t: float, x: np.ndarray, mode: Mode):
-        """Tips (flat lists) and both contacts as ``_contact_terms`` tuples, at ``(t, x)``, for the events.
+        """Tips (flat) and both contacts as ``_contact_terms`` returns them, at ``(t, x)``, for the events.
 
         The solver calls the event functions at the end of every step, on the
         array it evaluated the right-hand side on before the three evaluations
@@ -340,7 +334,7 @@ class DockingSystem:
         kernel.configuration(x, q)
         pin.computeAllTerms(model, data, q, x[nv : 2 * nv])
         pin.updateFramePlacements(model, data)
-        J0, J1, dJ0, dJ1 = (get() for get in self._tip_jacobians)
+        J0, J1, dJ0, dJ1 = (get() for get in self.loop._tip_jacobians)  # (6, nv), LWA
         (s0, s1), (c0, c1) = mode.swi, mode.contact
         dx = kernel.rhs(t, x, J0, J1, dJ0, dJ1, mode.phase, s0, s1, c0, c1)
         terms = kernel.terms.tolist()
