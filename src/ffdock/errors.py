@@ -19,6 +19,7 @@ __all__ = [
     "FfdockError",
     "InputError",
     "InstallError",
+    "RenderError",
     "ModelError",
     "ScenarioError",
     "SimulationError",
@@ -55,6 +56,10 @@ class ScenarioError(InputError):
 
 class InstallError(FfdockError, RuntimeError):
     """ffdock is installed incompletely (its compiled extension is missing or does not load)."""
+
+
+class RenderError(FfdockError, RuntimeError):
+    """A viewer or browser process failed (meshcat server, headless Chromium); also ``ffdock.viz.RenderError``."""
 
 
 class SimulationError(FfdockError, RuntimeError):

@@ -59,7 +59,7 @@ import numpy as np
 import pinocchio as pin
 
 from .dynamics import Robot, load_robot
-from .errors import FfdockError, InputError
+from .errors import InputError, RenderError
 from .io import atomic_write_bytes
 
 __all__ = [
@@ -89,10 +89,6 @@ _DASH = 0.015  # m: dash (and gap) length of the reference paths
 _FOV = 30.0  # deg: vertical field of view of the camera (meshcat's default: 75)
 _TILT = 12.0  # deg: camera tilt from the vertical, towards -y
 _HIDDEN = 1e-4  # scale of a contact marker that is not shown
-
-
-class RenderError(FfdockError, RuntimeError):
-    """A viewer or browser process failed (meshcat server, headless Chromium)."""
 
 
 # --------------------------------------------------------------------------- imports
