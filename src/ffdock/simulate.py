@@ -120,7 +120,6 @@ V_RUNAWAY = 1e3
 #: far below anything physical (it delays a switch by 1e-9 N over the function's rate).
 SWITCH_HYSTERESIS = 1e-9
 
-_ZEROS4 = [0.0] * 4
 #: Right-hand sides whose contacts DockingSystem keeps: a step's end and the dense output's three.
 _CACHE_SIZE = 4
 #: Positions in the tuples of :func:`ffdock.grasp._contact_terms`.
@@ -226,26 +225,23 @@ class DockingSystem:
         # The contacts of the last _CACHE_SIZE right-hand sides, a ring (see _contact_values).
         self._recent: list[tuple] = [(None, None, None, None)] * _CACHE_SIZE
         self._recent_next = 0
-        self._grasp_v_ref = (sc.trajectory.A * self.squeeze).reshape(-1).tolist()
         self._compiled_arguments = _compiled_rhs_arguments(self)
         self._compiled = _compiled_rhs(self._compiled_arguments)
         self._q = np.zeros(self.robot.nq)  # Pinocchio's q, written by the kernel
 
     # ------------------------------------------------------------------ references
     def reference(self, t: float, phase: int) -> tuple[np.ndarray, np.ndarray]:
-        """Reference tip velocities (2, 2) m/s and accelerations (2, 2) m/s^2 (Eqs 16-19)."""
-        v, a = self._reference_values(t, phase)
-        return np.reshape(v, (2, 2)), np.reshape(a, (2, 2))
+        """Reference tip velocities (2, 2) m/s and accelerations (2, 2) m/s^2 (Eqs 16-19).
 
-    def _reference_values(self, t: float, phase: int) -> tuple[list, list]:
-        """:meth:`reference` as flat lists of floats ``[x_0, y_0, x_1, y_1]`` (do not modify them)."""
-        if phase == 0:
-            return self._grasp_v_ref, _ZEROS4
+        Grasp (phase 0): each tip moves towards the object's centre at ``A``.
+        Dock (phase 1): both tips move along the half circle at ``R``.
+        """
         tr = self.scenario.trajectory
+        if phase == 0:
+            return self.scenario.trajectory.A * self.squeeze, np.zeros((2, 2))
         w, tau = tr.omega, t - tr.t0
         c, s = math.cos(w * tau), math.sin(w * tau)
-        Rw = tr.R * w
-        return [tr.R * c, tr.R * s] * 2, [Rw * -s, Rw * c] * 2
+        return np.tile([tr.R * c, tr.R * s], (2, 1)), np.tile([-tr.R * w * s, tr.R * w * c], (2, 1))
 
     def reference_position(self, t: np.ndarray) -> np.ndarray:
         """Reference tip positions (N, 2, 2) m: the integral of :meth:`reference` from the initial tips."""
@@ -436,12 +432,9 @@ def _compiled_rhs(arguments: dict):
 
 def _compiled_rhs_arguments(system: DockingSystem) -> dict:
     """The constants and live views of Pinocchio's data that ``DockingRhs`` is built from."""
+    # Two arms and a planar root, as the kernel assumes: RobotSpec checks the first,
+    # DockingSystem's task_dim == 2 the second.
     loop, robot, sc = system.loop, system.robot, system.scenario
-    if robot.root != "planar" or len(robot.tips) != 2:
-        raise InputError(
-            "robot.urdf", f"has a {robot.root} root and {len(robot.tips)} tips",
-            "expected a planar root and two arms",
-        )  # fmt: skip
     ctrl, fnd, ap, cp, tr = sc.controller, sc.foundation, sc.adaptive, sc.contact, sc.trajectory
     data = loop.data
     return dict(
@@ -477,7 +470,7 @@ def _compiled_rhs_arguments(system: DockingSystem) -> dict:
         tau_r=ap.tau_r,
         obj_mass=sc.object.mass,
         obj_inertia=sc.object.inertia,
-        grasp_v_ref=system._grasp_v_ref,
+        grasp_v_ref=(tr.A * system.squeeze).reshape(-1),
         R=tr.R,
         omega=tr.omega,
         t0=tr.t0,
