@@ -336,7 +336,7 @@ class ClosedLoop:
         self._vel = (self._J @ v).tolist()
         self._x = x
 
-    def _update_tips(self, x: np.ndarray, xs: list) -> None:
+    def _update_tips(self, x: np.ndarray) -> None:
         """Only the tips ``_pos`` and ``_vel``: the cheap kinematics that contacts need."""
         model, data, d = self.model, self.data, self.d
         pin.forwardKinematics(model, data, self.configuration(x), x[self.nv : 2 * self.nv])
@@ -351,7 +351,8 @@ class ClosedLoop:
 
     def _tips_from_data(self) -> list:
         """The tip positions as a flat list, from ``data.oMf``."""
-        return [c for f in self.robot.tip_frames for c in self.data.oMf[f].translation[: self.d]]
+        oMf, d = self.data.oMf, self.d
+        return [c for f in self.robot.tip_frames for c in oMf[f].translation[:d].tolist()]
 
     def _mass_matrix(self) -> np.ndarray:
         """M from ``data``, whole (Pinocchio's algorithms write its upper triangle only)."""

@@ -281,9 +281,8 @@ class DockingSystem:
         for entry in self._recent:
             if entry[0] is x and entry[1] == t and entry[2] == mode:
                 return entry[3]
-        xs = x.tolist()
-        self.loop._update_tips(x, xs)
-        return self._contacts_at(t, x, xs, mode)
+        self.loop._update_tips(x)
+        return self._contacts_at(t, x, x.tolist(), mode)
 
     def _contacts_at(self, t: float, x: np.ndarray, xs: list, mode: Mode):
         """:meth:`_contact_values` from the tips the closed loop has just computed at ``x``."""
