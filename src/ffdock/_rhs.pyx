@@ -12,7 +12,7 @@ of :class:`ffdock.impedance.ClosedLoop` and the object's motion
 
 Those Python functions are the definitions. This file computes the same
 quantities in the same state layout (:class:`ffdock.simulate.StateLayout`), and
-``tests/test_simulate.py`` checks it against the right-hand side composed from
+``tests/test_rhs.py`` checks it against the right-hand side composed from
 them. It does no physics of its own beyond theirs, with one difference of
 method: the closed loop's linear system is solved by block elimination.
 :meth:`ClosedLoop._evaluate <ffdock.impedance.ClosedLoop>` solves all of
@@ -280,6 +280,8 @@ cdef class DockingRhs:
         if info != 0:
             raise np.linalg.LinAlgError(f"mass matrix not positive definite (LAPACK dpotrf info {info})")
         dpotrs(&lower, &nv, &nrhs, &L[0, 0], &nv, &B[0, 0], &nv, &info)
+        if info != 0:  # only for an illegal argument
+            raise RuntimeError(f"LAPACK dpotrs info {info}")
         # Per arm, the foundation's and the effort's rows (ClosedLoop._foundation_jacobian, _evaluate).
         cdef double bx = self.base[0], by = self.base[1]
         cdef double g1, cd, sd, rx, ry, rho_x, rho_y, wx, wy, wfx, wfy, n0, n1, n_r, n_vtf, n_drift
@@ -314,7 +316,7 @@ cdef class DockingRhs:
         cdef double H[16]
         cdef double nu[4]
         cdef int piv[4]
-        cdef double d_k, m_c
+        cdef double d_k
         for r in range(NU):
             k = r // 2
             d_k = self.M_c * (1.0 - gam[k]) * self.n_arm[k][r % 2]   # D_k's row factor
