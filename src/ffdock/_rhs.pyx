@@ -1,4 +1,5 @@
-# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True
+# cython: initializedcheck=False
 """The docking simulator's right-hand side, compiled (:class:`ffdock.simulate.DockingSystem`).
 
 :meth:`DockingSystem.rhs <ffdock.simulate.DockingSystem.rhs>` makes the
@@ -105,7 +106,8 @@ cdef class DockingRhs:
                 or self.scale.shape[0] != nv or self.tip0.shape[0] < D or self.tip1.shape[0] < D
                 or self.base.shape[0] < D or not 0 <= nb <= nv or obj_offset + 8 > size
                 or any(not 2 * nv <= o <= obj_offset - 2 * NF - D for o in q_f_offsets)):
-            raise ValueError("DockingRhs: inconsistent sizes of M, nle, scale, tips, base or the layout")
+            raise ValueError(
+                "DockingRhs: inconsistent sizes of M, nle, scale, tips, base or the layout")
         self.alpha_one = bool(np.all(self.scale.base == 1.0))
         for k in range(N_ARMS):
             self.q_f[k] = q_f_offsets[k]
@@ -196,7 +198,8 @@ cdef class DockingRhs:
 
     cdef void _contacts(self, const double[::1] x, double[::1] dx, double* f, double* gam,
                         int swi0, int swi1, bint on0, bint on1):
-        """Both contacts (forces on the tips ``f``), Eq 14's gamma, Eq 15's Y rates, the object's motion."""
+        """Both contacts (forces on the tips ``f``), Eq 14's gamma, Eq 15's Y rates and the
+        object's motion."""
         cdef int o = self.obj, k, row
         cdef double ox = x[o], oy = x[o + 1], c = cos(x[o + 2]), s = sin(x[o + 2])
         cdef double ovx = x[o + 3], ovy = x[o + 4], w = x[o + 5]
@@ -260,7 +263,8 @@ cdef class DockingRhs:
         cdef double cw, sw
         for k in range(N_ARMS):
             if phase == 0:
-                v_ref[2 * k], v_ref[2 * k + 1] = self.grasp_v_ref[2 * k], self.grasp_v_ref[2 * k + 1]
+                v_ref[2 * k] = self.grasp_v_ref[2 * k]
+                v_ref[2 * k + 1] = self.grasp_v_ref[2 * k + 1]
                 a_ref[2 * k] = a_ref[2 * k + 1] = 0.0
             else:
                 cw, sw = cos(self.omega * (t - self.t0)), sin(self.omega * (t - self.t0))
@@ -278,11 +282,13 @@ cdef class DockingRhs:
             B[j, 0] = s
         dpotrf(&lower, &nv, &L[0, 0], &nv, &info)
         if info != 0:
-            raise np.linalg.LinAlgError(f"mass matrix not positive definite (LAPACK dpotrf info {info})")
+            raise np.linalg.LinAlgError(
+                f"mass matrix not positive definite (LAPACK dpotrf info {info})")
         dpotrs(&lower, &nv, &nrhs, &L[0, 0], &nv, &B[0, 0], &nv, &info)
         if info != 0:  # only for an illegal argument
             raise RuntimeError(f"LAPACK dpotrs info {info}")
-        # Per arm, the foundation's and the effort's rows (ClosedLoop._foundation_jacobian, _evaluate).
+        # Per arm, the foundation's and the effort's rows
+        # (ClosedLoop._foundation_jacobian and _evaluate).
         cdef double bx = self.base[0], by = self.base[1]
         cdef double g1, cd, sd, rx, ry, rho_x, rho_y, wx, wy, wfx, wfy, n0, n1, n_r, n_vtf, n_drift
         cdef double e[4]
@@ -304,7 +310,8 @@ cdef class DockingRhs:
             n_drift = x[off + 5] * (n1 * wfx - n0 * wfy - x[off + 5] * (n0 * rho_x + n1 * rho_y))
             for r in range(D):
                 e[i + r] = v_ref[i + r] - self.Am_v[i + r] - g1 * self.n_arm[k][r] * n_vtf
-                b_u[i + r] = (self.M_c * (a_ref[i + r] - self.Am_dv[i + r] - g1 * self.n_arm[k][r] * n_drift)
+                b_u[i + r] = (self.M_c * (a_ref[i + r] - self.Am_dv[i + r]
+                                          - g1 * self.n_arm[k][r] * n_drift)
                               + self.R_c * e[i + r] + self.K_c * x[off + 6 + r])
             for j in range(NF):
                 b_q[k][j] = -self.K_F * x[off + j] - self.R_F * x[off + NF + j]
@@ -355,6 +362,7 @@ cdef class DockingRhs:
             off = self.q_f[k]
             for j in range(NF):
                 dx[off + j] = x[off + NF + j]
-                dx[off + NF + j] = (b_q[k][j] - C[k][j][0] * nu[2 * k] - C[k][j][1] * nu[2 * k + 1]) / self.MF[j]
+                dx[off + NF + j] = (b_q[k][j] - C[k][j][0] * nu[2 * k]
+                                    - C[k][j][1] * nu[2 * k + 1]) / self.MF[j]
             dx[off + 2 * NF], dx[off + 2 * NF + 1] = e[2 * k], e[2 * k + 1]
         return 0
