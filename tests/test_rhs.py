@@ -27,7 +27,7 @@ from ffdock.errors import InstallError
 from ffdock.grasp import contact_force, object_acceleration
 from ffdock.impedance import gamma, y_rate
 from ffdock.scenario import load_scenario
-from ffdock.simulate import DockingSystem, Mode
+from ffdock.simulate import DockingSystem, Mode, _compiled_rhs_arguments
 
 ROOT = Path(__file__).resolve().parents[1]
 EPS = np.finfo(float).eps
@@ -169,7 +169,7 @@ def test_kernel_reports_a_mass_matrix_that_is_not_positive_definite():
     x = system.initial_state()
     nv = system.loop.nv
     bad = np.zeros((nv, nv), order="F")  # a view of Pinocchio's M would be positive definite
-    kernel = DockingRhs(**{**system._compiled_arguments, "M": bad})
+    kernel = DockingRhs(**{**_compiled_rhs_arguments(system), "M": bad})
     jac = np.zeros((6, nv))
     with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
         kernel.rhs(0.0, x, jac, jac, jac, jac, 0, 0, 0, True, True)
@@ -201,6 +201,6 @@ def test_kernel_checks_sizes_before_its_unchecked_loops():
     with pytest.raises(ValueError, match=f"a Jacobian is 6 x {nv - 1}"):
         kernel.rhs(0.0, x, jac, jac, jac, narrow, 0, 0, 0, True, True)
     with pytest.raises(ValueError, match="inconsistent sizes"):
-        DockingRhs(**{**system._compiled_arguments, "nle": np.zeros(nv - 1)})
+        DockingRhs(**{**_compiled_rhs_arguments(system), "nle": np.zeros(nv - 1)})
     with pytest.raises(ValueError, match="q must have"):
         kernel.configuration(x, np.zeros(nv))

@@ -225,8 +225,7 @@ class DockingSystem:
         # The contacts of the last _CACHE_SIZE right-hand sides, a ring (see _contact_values).
         self._recent: list[tuple] = [(None, None, None, None)] * _CACHE_SIZE
         self._recent_next = 0
-        self._compiled_arguments = _compiled_rhs_arguments(self)
-        self._compiled = _compiled_rhs(self._compiled_arguments)
+        self._compiled = _compiled_rhs(_compiled_rhs_arguments(self))
         self._q = np.zeros(self.robot.nq)  # Pinocchio's q, written by the kernel
 
     # ------------------------------------------------------------------ references
