@@ -19,7 +19,9 @@ cancel out:
    ``aba`` call, its real-time factor (simulated seconds per wall second) and
    its number of right-hand-side evaluations;
 3. ``scaling``: the right-hand side for planar arms of 2, 4, 8, 16 and 32 links
-   each (generated URDFs, same length and mass per arm) against the 2-link one;
+   each (generated URDFs, same length and mass per arm) against one ``aba`` call
+   on that same robot (``ratio_to_aba``, by links per arm), and against the
+   2-link right-hand side (``ratio_to_2_links``);
 4. ``sweep``: 16 paper runs over the object's mass, on one worker process
    against two;
 5. with ``--profile FILE``: paper runs under pyinstrument, its call tree
@@ -54,7 +56,8 @@ except ImportError:  # a checkout without ffdock installed
 import pinocchio as pin
 
 from ffdock.scenario import RobotSpec, load_scenario
-from ffdock.simulate import DockingSystem, simulate
+from ffdock.simulate import simulate
+from ffdock.system import DockingSystem
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE / "results.json"
@@ -86,8 +89,9 @@ class AbaFloor:
     def __init__(self, system: DockingSystem, x: np.ndarray, seed: int = 0):
         model = system.robot.model
         self.model, self.data = model, model.createData()
+        robot = system.part("robot").states
         self.q = system.loop.configuration(x)
-        self.v = np.array(x[system.layout.v])
+        self.v = np.array(x[robot.start + model.nv : robot.stop])
         self.tau = np.random.default_rng(seed).standard_normal(model.nv)
 
     def block(self, n: int) -> float:
@@ -226,23 +230,36 @@ def arm_scenario(n_links: int, directory: Path):
     return dataclasses.replace(
         paper,
         name=f"paper_{n_links}_links",
-        robot=RobotSpec(urdf=str(path), tips=paper.robot.tips),
+        robot=RobotSpec(urdf=str(path), tips=paper.robot.tips, labels=paper.robot.labels),
         initial=dataclasses.replace(paper.initial, joints_deg=joints),
     )
 
 
 def bench_scaling(repeats: int, block: int) -> dict:
-    out = {"links": list(LINKS), "ratio_to_2_links": {}, "rhs_us": {}, "nv": {}, "tip_width_m": {}}
+    out = {
+        "links": list(LINKS),
+        "ratio_to_aba": {},
+        "ratio_to_2_links": {},
+        "rhs_us": {},
+        "aba_us": {},
+        "nv": {},
+        "tip_width_m": {},
+    }
     with tempfile.TemporaryDirectory(prefix="ffdock-bench-") as tmp:
         systems = {n: DockingSystem(arm_scenario(n, Path(tmp))) for n in LINKS}
         base, _ = rhs_block(systems[LINKS[0]])
         for n, system in systems.items():
-            rhs, _ = rhs_block(system)
-            t_n, t_2, ratio = paired(rhs, base, n_a=block, n_b=block, repeats=repeats)
-            out["ratio_to_2_links"][str(n)] = summary(ratio)
-            out["rhs_us"][str(n)] = summary(1e6 * t for t in t_n)
-            out["nv"][str(n)] = system.robot.nv
-            out["tip_width_m"][str(n)] = system.width
+            rhs, x = rhs_block(system)
+            aba = AbaFloor(system, x)
+            t_n, t_aba, to_aba = paired(rhs, aba.block, n_a=block, n_b=10 * block, repeats=repeats)
+            _, _, to_2 = paired(rhs, base, n_a=block, n_b=block, repeats=repeats)
+            key = str(n)
+            out["ratio_to_aba"][key] = summary(to_aba)
+            out["ratio_to_2_links"][key] = summary(to_2)
+            out["rhs_us"][key] = summary(1e6 * t for t in t_n)
+            out["aba_us"][key] = summary(1e6 * t for t in t_aba)
+            out["nv"][key] = system.robot.nv
+            out["tip_width_m"][key] = float(np.linalg.norm(system.tip0[0] - system.tip0[1]))
     return out
 
 
@@ -314,7 +331,7 @@ def profile_run(path: Path, runs: int) -> dict:
     path.write_text(profiler.output_text(unicode=False, color=False, processor_options=show))
     root = profiler.last_session.root_frame()
     total, solver = _time_in(root, "simulate"), _time_in(root, "solve_ivp")
-    rhs, post = _time_in(root, "rhs"), _time_in(root, "_build_result")
+    rhs, post = _time_in(root, "rhs"), _time_in(root, "collect")
     share = {
         "rhs": rhs / total,
         "solver_without_rhs": (solver - rhs) / total,
@@ -363,10 +380,14 @@ def main(argv=None) -> dict:
         flush=True,
     )
     r = results["scaling"] = bench_scaling(repeats=3 if q else 31, block=20 if q else 100)
-    print("3. rhs for n links per arm, against 2 links:", flush=True)
+    print("3. rhs for n links per arm, against aba on that robot and against 2 links:", flush=True)
     for n in LINKS:
-        s = r["ratio_to_2_links"][str(n)]
-        print(f"     {n:2d} links (nv {r['nv'][str(n)]:2d}): {_fmt(s, ' x', 2)}", flush=True)
+        a, b = r["ratio_to_aba"][str(n)], r["ratio_to_2_links"][str(n)]
+        print(
+            f"     {n:2d} links (nv {r['nv'][str(n)]:2d}): {_fmt(a, ' x aba', 2)};"
+            f" {_fmt(b, ' x 2 links', 2)}",
+            flush=True,
+        )
     r = results["sweep"] = bench_sweep(n_runs=4 if q else 16, repeats=1 if q else 3)
     print(
         f"4. sweep of {r['runs']} runs: 2 processes {_fmt(r['speedup_2_vs_1'], ' x', 2)} as fast"

@@ -12,10 +12,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from expected import PAPER_CSV_HEADER, PAPER_FIGURES
 
 from ffdock import cli
-from ffdock.plots import FIGURES
-from ffdock.simulate import CSV_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -28,12 +27,12 @@ def _load_example(name):
 
 
 def _check_outputs(out: Path):
-    for name in ("trajectory.csv", "trajectory.npz", "summary.json", *FIGURES):
+    for name in ("trajectory.csv", "trajectory.npz", "summary.json", *PAPER_FIGURES):
         path = out / name
         assert path.is_file() and path.stat().st_size > 0, name
     with open(out / "trajectory.csv", newline="") as fh:
         rows = list(csv.reader(fh))
-    assert tuple(rows[0]) == CSV_COLUMNS
+    assert rows[0] == PAPER_CSV_HEADER
     assert len(rows) == 2752  # header + 0..2.75 s every 1 ms
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok"

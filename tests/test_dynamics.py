@@ -385,8 +385,10 @@ def test_missing_tip_is_named(tmp_path):
     with pytest.raises(
         ffdock.ModelError, match=r"robot\.urdf: has no frame named 'left_tip'"
     ) as info:
-        ffdock.load_robot(path)
+        ffdock.load_robot(path, tips=("right_tip", "left_tip"))
     assert isinstance(info.value, ValueError)
+    # Without tips, the arms are the tree's leaves in the file's order, whatever their names.
+    assert ffdock.load_robot(path).tips == ("right_tip", "left_hand")
 
 
 def test_missing_file_and_bad_xml(tmp_path):

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from expected import PAPER_CSV_HEADER
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
@@ -27,7 +28,7 @@ from ffdock import cli
 from ffdock.dynamics import data_path
 from ffdock.plots import FIGURES
 from ffdock.scenario import Scenario, load_scenario, parse_override, scenario_to_dict
-from ffdock.simulate import CSV_COLUMNS, simulate
+from ffdock.simulate import simulate
 
 SRC = Path(ffdock.__file__).resolve().parents[1]
 PAPER_URDF = data_path("urdf", "dual_arm_free_flyer.urdf").read_text(encoding="utf-8")
@@ -64,7 +65,9 @@ def urdf_file(edit):
         urdf = tmp / "robot.urdf"
         urdf.write_text(edit(PAPER_URDF), encoding="utf-8")
         path = tmp / "uses_robot.toml"
-        path.write_text('[robot]\nurdf = "robot.urdf"\n', encoding="utf-8")
+        path.write_text(
+            '[robot]\nurdf = "robot.urdf"\ntips = ["right_tip", "left_tip"]\n', encoding="utf-8"
+        )
         return ["dock", str(path)], str(urdf)
 
     return build
@@ -480,9 +483,9 @@ def read_csv(path: Path) -> list[list[str]]:
     text = path.read_text(encoding="utf-8")
     assert text.endswith("\n"), "last line truncated"
     rows = list(csv.reader(text.splitlines()))
-    assert tuple(rows[0]) == CSV_COLUMNS
+    assert rows[0] == PAPER_CSV_HEADER
     for row in rows[1:]:
-        assert len(row) == len(CSV_COLUMNS), row
+        assert len(row) == len(PAPER_CSV_HEADER), row
         for i, cell in enumerate(row):  # every cell complete: a number, or the phase
             assert cell in ("grasp", "dock") if i == 1 else math.isfinite(float(cell)), row
     return rows
@@ -562,7 +565,7 @@ def test_weak_grip_reports_grasp_loss_and_crush_with_times_and_runs_on(tmp_path,
     # Where the grasp was lost, that arm's force is zero in the data.
     rows = read_csv(out / "trajectory.csv")
     t = np.array([float(r[0]) for r in rows[1:]])
-    col = CSV_COLUMNS.index("F_R" if lost[0]["arm"] == "right_tip" else "F_L")
+    col = PAPER_CSV_HEADER.index("F_R" if lost[0]["arm"] == "right_tip" else "F_L")
     after = np.searchsorted(t, lost[0]["t"], side="right")
     assert float(rows[1 + after][col]) == 0.0
     crushed = [e for e in summary["events"] if e["kind"] == "crush"]

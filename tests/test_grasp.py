@@ -9,18 +9,22 @@ against the spring-damper laws typed in the test. Every random draw is seeded.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 import pytest
 from hypothesis import given, seed, settings
 from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
 
 import ffdock
 from ffdock import dynamics as dy
 from ffdock.grasp import (
     Contact,
     ContactParams,
+    Face,
+    HuntCrossleyParams,
     ObjectParams,
     contact_force,
     contact_switch,
@@ -34,6 +38,11 @@ def face_frame(phi, side):
     """Outward normal n and tangent t = z x n of face ``side`` of an object at angle phi."""
     n = side * np.array([math.cos(phi), math.sin(phi)])
     return n, np.array([-n[1], n[0]])
+
+
+def face(half_width, side):
+    """The face at ``side * half_width`` on the object's x-axis (outward normal ``side`` x)."""
+    return Face((side, 0.0), half_width)
 
 
 def geometry(tip, pose, half_width, side):
@@ -54,15 +63,26 @@ unit = st.floats(-1.0, 1.0, allow_nan=False)
 speed = st.floats(-2.0, 2.0, allow_nan=False)
 
 
+def typed_normal(params, delta, delta_dot):
+    """The normal law in contact, typed: MODEL.md section 2, and Hunt and Crossley (1975)."""
+    if isinstance(params, ContactParams):
+        return params.K_g * delta + params.R_g * delta_dot
+    return params.K * delta**params.n + params.lam * delta**params.n * delta_dot
+
+
 @st.composite
 def contact_states(draw):
-    """A tip near one face of an object: penetrating, touching or off the face, moving."""
-    params = ContactParams(
-        K_g=draw(st.floats(1.0, 1e4)),
-        R_g=draw(st.floats(0.0, 1e3)),
-        K_p=draw(st.floats(1.0, 1e4)),
-        R_p=draw(st.floats(0.0, 1e3)),
-    )
+    """A tip near one face of an object: penetrating, touching or off the face, moving; either law."""
+    pad = {"K_p": draw(st.floats(1.0, 1e4)), "R_p": draw(st.floats(0.0, 1e3))}
+    if draw(st.sampled_from(["paper", "hunt_crossley"])) == "paper":
+        params = ContactParams(K_g=draw(st.floats(1.0, 1e4)), R_g=draw(st.floats(0.0, 1e3)), **pad)
+    else:
+        params = HuntCrossleyParams(
+            K=draw(st.floats(1.0, 1e5)),
+            n=draw(st.floats(1.0, 2.5)),
+            lam=draw(st.floats(0.0, 1e4)),
+            **pad,
+        )
     half = draw(st.floats(0.05, 1.0))
     side = draw(st.sampled_from([1, -1]))
     pose = np.array([draw(unit), draw(unit), draw(st.floats(-math.pi, math.pi))])
@@ -83,17 +103,18 @@ def contact_states(draw):
 @settings(max_examples=300, deadline=None)
 @given(contact_states())
 def test_no_force_without_penetration_and_never_pulling(state):
-    # MODEL.md section 2: F = max(0, K_g delta + R_g delta_dot) while delta > 0, else 0.
+    # MODEL.md section 2: F = max(0, K_g delta + R_g delta_dot) while delta > 0, else 0;
+    # Hunt and Crossley likewise with F = max(0, K delta^n + lambda delta^n delta_dot).
     params, tip, body, half, side = state
-    free = contact_force(params, tip, body, half, side)
+    free = contact_force(params, tip, body, face(half, side))
     if free.compression < 0:  # tip off the face: no normal force, no pad force
         assert free.normal == 0.0
         assert free.tangential == 0.0
         np.testing.assert_array_equal(free.force, 0.0)
     for active in (None, True, False):
-        c = contact_force(params, tip, body, half, side, active)
+        c = contact_force(params, tip, body, face(half, side), active)
         assert c.normal >= 0.0  # never pulls, whatever mode a simulator holds
-    off = contact_force(params, tip, body, half, side, False)
+    off = contact_force(params, tip, body, face(half, side), False)
     np.testing.assert_array_equal(off.force, 0.0)
     assert off.normal == 0.0 and off.tangential == 0.0
 
@@ -103,18 +124,18 @@ def test_no_force_without_penetration_and_never_pulling(state):
 @given(contact_states())
 def test_free_mode_is_decided_by_contact_switch(state):
     params, tip, body, half, side = state
-    c = contact_force(params, tip, body, half, side)  # active=None: from the state
+    c = contact_force(params, tip, body, face(half, side))  # active=None: from the state
     switch = contact_switch(params, c.compression, c.compression_rate)
     assert c.switch == switch
-    held = contact_force(params, tip, body, half, side, switch > 0)
+    held = contact_force(params, tip, body, face(half, side), switch > 0)
     np.testing.assert_array_equal(c.force, held.force)
     assert (c.normal, c.tangential) == (held.normal, held.tangential)
     if switch > 0:
-        # Both the compression and the spring-damper force are positive: the
-        # normal force is the law itself, not its clamp.
+        # Both the compression and the law's force are positive: the normal force is
+        # the law itself, not its clamp.
         assert c.compression > 0
-        spring = params.K_g * c.compression + params.R_g * c.compression_rate
-        # 1e-12 relative: the same two products, summed in a possibly different order.
+        spring = typed_normal(params, c.compression, c.compression_rate)
+        # 1e-12 relative: the same products, summed in a possibly different order.
         assert c.normal == pytest.approx(spring, rel=1e-12, abs=1e-300)
         assert c.normal > 0
     else:
@@ -133,7 +154,7 @@ def test_held_contact_with_pulling_state_clamps_normal_at_zero():
     pose, twist = np.array([0.0, 0.0, 0.0]), np.zeros(3)
     tip = np.array([0.5 - 0.01, 0.02])
     tip_v = np.array([1.0, 0.0])  # outward along n = +x
-    c = contact_force(PAPER, (tip, tip_v), (pose, twist), 0.5, 1, active=True)
+    c = contact_force(PAPER, (tip, tip_v), (pose, twist), face(0.5, 1), active=True)
     assert c.compression == pytest.approx(0.01, abs=1e-15)  # round-off of 0.5 - 0.49
     assert c.compression_rate == -1.0
     assert PAPER.K_g * c.compression + PAPER.R_g * c.compression_rate < 0
@@ -142,8 +163,77 @@ def test_held_contact_with_pulling_state_clamps_normal_at_zero():
     assert c.tangential == pytest.approx(-20.0, rel=1e-13)  # round-off of 0.02 in binary
     np.testing.assert_allclose(c.force, [0.0, -20.0], atol=1e-12)
     # Left to decide by itself, the contact is open (the switch is negative).
-    free = contact_force(PAPER, (tip, tip_v), (pose, twist), 0.5, 1)
+    free = contact_force(PAPER, (tip, tip_v), (pose, twist), face(0.5, 1))
     assert free.switch < 0 and free.normal == 0.0 and free.tangential == 0.0
+
+
+def test_hunt_crossley_force_vanishes_with_the_compression_and_never_pulls_while_separating():
+    hc = HuntCrossleyParams(K=2e4, n=1.5, lam=5e3)
+    body = (np.zeros(3), np.zeros(3))
+    on_face = face(0.5, 1)
+
+    def normal(delta, delta_dot, active=True):
+        tip = (np.array([0.5 - delta, 0.0]), np.array([-delta_dot, 0.0]))  # n = +x
+        return contact_force(hc, tip, body, on_face, active).normal
+
+    # No jump at impact: at a compression of 1e-8 m approached at 1 m/s the force is
+    # (K + lambda) delta^1.5 = 2.5e4 * 1e-12 N, against R_g delta_dot = 10 N for the paper's law.
+    assert normal(1e-8, 1.0) == pytest.approx((2e4 + 5e3) * 1e-12, rel=1e-12)
+    assert contact_force(PAPER, ((0.5 - 1e-8, 0.0), (-1.0, 0.0)), body, on_face).normal > 9.9
+    # Separating fast (delta_dot < -K / lambda = -4 m/s) with the contact held: the law's
+    # expression is negative, the force is zero, not a pull.
+    assert typed_normal(hc, 0.01, -5.0) < 0
+    assert normal(0.01, -5.0) == 0.0
+    # Slower, it pushes by the law: K delta^n + lambda delta^n delta_dot (typed).
+    assert normal(0.01, -1.0) == pytest.approx(typed_normal(hc, 0.01, -1.0), rel=1e-12)
+
+
+def restitution(params, mass, v_in):
+    """Coefficient of restitution of a body of ``mass`` hitting a tip held fixed at ``v_in``.
+
+    The body's face (normal +x, at 0.5 m) meets the tip at the origin at t = 0; the
+    body decelerates under the reaction of the contact force until the contact opens.
+    """
+    half = 0.5
+    on_face = face(half, 1)
+
+    def rhs(t, s):
+        body = ((s[0], 0.0, 0.0), (s[1], 0.0, 0.0))
+        c = contact_force(params, ((0.0, 0.0), (0.0, 0.0)), body, on_face, True)
+        return [s[1], -c.force[0] / mass]  # the body receives the opposite of the tip's force
+
+    def opens(t, s):  # compression delta = half + x_body: back to zero, leaving
+        return s[0] + half
+
+    opens.terminal, opens.direction = True, -1.0
+    sol = solve_ivp(
+        rhs, (0.0, 10.0), [-half, v_in], method="DOP853", rtol=1e-12, atol=1e-14,
+        events=opens, first_step=1e-7,
+    )  # fmt: skip
+    assert sol.status == 1, sol.message
+    return -sol.y_events[0][0, 1] / v_in
+
+
+@pytest.mark.parametrize("n", [1.0, 1.5])
+def test_hunt_crossley_restitution_follows_their_relation_to_its_claimed_accuracy(n):
+    # Hunt and Crossley (1975): lambda = 3 (1 - e) K / (2 v_in), for e near 1. The relation
+    # is the first-order energy loss of the elastic impact, so it claims e to first order in
+    # (1 - e): the impact must give e within (1 - e)^2 of it, and the gap must shrink at
+    # second order (halving 1 - e quarters it, up to the next order's 1 - e of itself).
+    # The integration (rtol 1e-12) resolves e to ~1e-11, far below (1 - e)^2 >= 1e-4.
+    K, v_in, mass = 1e4, 0.3, 10.0
+    gaps = []
+    for one_minus_e in (0.04, 0.02, 0.01):
+        lam = 3.0 * one_minus_e * K / (2.0 * v_in)
+        e = restitution(HuntCrossleyParams(K=K, n=n, lam=lam), mass, v_in)
+        gap = abs(e - (1.0 - one_minus_e))
+        assert gap <= one_minus_e**2, (one_minus_e, e)
+        gaps.append(gap)
+    for coarse, fine in itertools.pairwise(gaps):
+        assert 4.0 * (1 - 0.04) <= coarse / fine <= 4.0 * (1 + 0.04), gaps
+    # Without damping the impact is elastic (e = 1 to the integration's accuracy).
+    elastic = restitution(HuntCrossleyParams(K=K, n=n, lam=0.0), mass, v_in)
+    assert elastic == pytest.approx(1.0, abs=1e-9)
 
 
 # --------------------------------------------------------------------------- the laws, by hand
@@ -169,7 +259,7 @@ HAND = {
 def test_normal_and_pad_forces_by_hand_and_rates_by_central_differences(side):
     n, t = face_frame(POSE0[2], side)
     tip0 = POSE0[:2] + (HALF - 0.02) * n + 0.03 * t  # delta = 0.02 m, s = 0.03 m
-    c = contact_force(PAPER, (tip0, TIP_V), (POSE0, TWIST0), HALF, side)
+    c = contact_force(PAPER, (tip0, TIP_V), (POSE0, TWIST0), face(HALF, side))
 
     # Rigid motion with constant rates: tip(h) = tip0 + h v, pose(h) = pose0 + h twist.
     def at(h):
@@ -211,7 +301,7 @@ def test_rates_equal_central_differences_along_random_motions():
         pose, twist = rng.uniform(-1, 1, 3), rng.uniform(-2, 2, 3)
         tip, tip_v = rng.uniform(-1.5, 1.5, 2), rng.uniform(-2, 2, 2)
         half = rng.uniform(0.05, 1.0)
-        c = contact_force(PAPER, (tip, tip_v), (pose, twist), half, side)
+        c = contact_force(PAPER, (tip, tip_v), (pose, twist), face(half, side))
         d0, s0 = geometry(tip, pose, half, side)
         # Same formula for positions: round-off of O(1) m terms.
         assert c.compression == pytest.approx(d0, abs=1e-14)
@@ -238,7 +328,9 @@ def _random_grasp(rng):
     for side in (1, -1):
         n, t = face_frame(pose[2], side)
         tip = pose[:2] + (half - rng.uniform(0.0, 0.1)) * n + rng.uniform(-0.1, 0.1) * t
-        c = contact_force(PAPER, (tip, rng.uniform(-1, 1, 2)), (pose, twist), half, side, True)
+        c = contact_force(
+            PAPER, (tip, rng.uniform(-1, 1, 2)), (pose, twist), face(half, side), True
+        )
         tips.append(tip)
         contacts.append(c)
     return pose, np.array(tips), np.array([c.force for c in contacts])
@@ -299,7 +391,7 @@ def test_robot_generalized_force_balances_object_momentum_rate():
         forces = np.array(
             [
                 contact_force(
-                    PAPER, (tips[k], rng.uniform(-1, 1, 2)), (pose, twist), half, side, True
+                    PAPER, (tips[k], rng.uniform(-1, 1, 2)), (pose, twist), face(half, side), True
                 ).force
                 for k, side in enumerate((1, -1))
             ]
@@ -327,10 +419,10 @@ def test_friction_ratio_is_tangential_over_normal_and_nan_without_force():
     # From contact_force, one in contact and one off the face.
     n, t = face_frame(POSE0[2], 1)
     tip = POSE0[:2] + (HALF - 0.02) * n + 0.03 * t
-    on = contact_force(PAPER, (tip, TIP_V), (POSE0, TWIST0), HALF, 1)
+    on = contact_force(PAPER, (tip, TIP_V), (POSE0, TWIST0), face(HALF, 1))
     assert on.friction_ratio == abs(on.tangential) / on.normal
     assert on.friction_ratio == pytest.approx(36.25020586 / 2.662860279, rel=1e-8)  # typed values
-    off = contact_force(PAPER, (tip + 0.1 * n, TIP_V), (POSE0, TWIST0), HALF, 1)
+    off = contact_force(PAPER, (tip + 0.1 * n, TIP_V), (POSE0, TWIST0), face(HALF, 1))
     assert off.normal == 0.0 and math.isnan(off.friction_ratio)
 
 

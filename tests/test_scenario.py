@@ -50,7 +50,7 @@ def test_paper_scenario_is_tables_i_and_ii_and_equals_the_defaults():
     assert (c.K_c, c.R_c, c.M_c, c.mu, c.beta, c.alpha) == (1000.0, 100.0, 1.0, 2.0, 2.0, 1.0)
     f = s.foundation
     assert (f.M_f, f.I_f, f.K_f, f.R_f) == (10.0, 40.0, 1000.0, 100.0)
-    a = dataclasses.asdict(s.adaptive)
+    a = dataclasses.asdict(s.force_limit)
     assert a == {
         "F_lim": 40.0,
         "K_ini": 0.0,
@@ -138,7 +138,7 @@ BAD_FILES = [
     ("[solver]\nrtol = 0\n", "solver.rtol", "expected a finite number in [1e-14, 0.01]"),
     ('[solver]\nmethod = "Euler"\n', "solver.method", "expected one of ['DOP853'"),
     ("[solver]\nmax_events = 1.5\n", "solver.max_events", "expected an integer"),
-    ("[robot]\ntips = ['a', 'a']\n", "robot.tips", "expected two distinct frame names"),
+    ("[robot]\ntips = ['a', 'a']\n", "robot.tips", "expected a list of distinct, non-empty names"),
     ("[initial]\njoints_deg = { right_shoulder = 'x' }\n", "initial.joints_deg", "number"),
     ("object = 3\n", "object", "expected a table"),
     ("name = 3\n", "name", "expected a string"),
@@ -321,3 +321,52 @@ def test_any_toml_like_document_gives_a_scenario_or_an_ffdock_error(doc):
         assert str(exc).startswith("fuzz.toml")
     else:
         assert isinstance(result, Scenario)
+
+
+# --------------------------------------------------------------------------- laws by name
+
+
+def test_a_contact_law_is_chosen_by_name_with_its_parameters_beside_it(tmp_path):
+    path = tmp_path / "hc.toml"
+    path.write_text('[contact]\nlaw = "hunt_crossley"\nK = 300.0\nn = 1.4\n')
+    s = load_scenario(path)
+    assert type(s.contact).law == "hunt_crossley"
+    assert (s.contact.K, s.contact.n, s.contact.lam) == (300.0, 1.4, 50.0)  # lam: default
+    assert scenario_to_dict(s)["contact"]["law"] == "hunt_crossley"
+    # Another law's parameter is refused, naming the law and what it accepts.
+    path.write_text('[contact]\nlaw = "hunt_crossley"\nK_g = 300.0\n')
+    with pytest.raises(ffdock.ScenarioError, match=r"contact\.K_g: unknown key for law "):
+        load_scenario(path)
+
+
+def test_adaptive_is_the_paper_force_limit_laws_table_under_its_earlier_name(tmp_path):
+    path = tmp_path / "old.toml"
+    path.write_text("[adaptive]\nK_GP = 0.2\n")
+    assert load_scenario(path).force_limit.K_GP == 0.2
+    # Either name takes an override, which goes to the table the file has.
+    assert load_scenario(path, {"force_limit.K_GI": 0.3}).force_limit.K_GI == 0.3
+    assert load_scenario("paper", {"adaptive.K_GP": 0.3}).force_limit.K_GP == 0.3
+    # The same parameter in both tables is refused.
+    path.write_text("[adaptive]\nK_GP = 0.2\n[force_limit]\nK_GP = 0.3\n")
+    with pytest.raises(ffdock.ScenarioError, match="adaptive.K_GP: is also given as force_limit"):
+        load_scenario(path)
+
+
+def test_setting_another_law_drops_the_files_parameters_of_the_old_one():
+    s = load_scenario("stiff_gripper", {"contact.K": 500.0, "contact.law": "hunt_crossley"})
+    assert type(s.contact).law == "hunt_crossley" and s.contact.K == 500.0
+    # Setting the same law keeps the file's parameters.
+    assert load_scenario("stiff_gripper", {"contact.law": "paper"}).contact.K_g == 1000.0
+
+
+def test_arm_labels_and_figures_must_match_the_tips(tmp_path):
+    path = tmp_path / "arms.toml"
+    path.write_text('[robot]\ntips = ["a", "b"]\nlabels = ["A"]\n')
+    with pytest.raises(ffdock.ScenarioError, match="robot.labels: got 1 for 2 tips"):
+        load_scenario(path)
+    path.write_text('[robot]\ntips = ["a", "b"]\nfigures = [8]\n')
+    with pytest.raises(ffdock.ScenarioError, match="robot.figures: got 1 for 2 tips"):
+        load_scenario(path)
+    path.write_text('[robot]\ntips = ["a", "b"]\n')
+    spec = load_scenario(path).robot
+    assert spec.labels == () and spec.figures == ()  # the tip names label the columns

@@ -15,11 +15,14 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
+from expected import PAPER_CSV_HEADER
 from scipy.integrate import cumulative_simpson
 
 import ffdock
+from ffdock.result import SERIES, Result
 from ffdock.scenario import load_scenario
-from ffdock.simulate import SERIES, DockingSystem, Result, simulate
+from ffdock.simulate import simulate
+from ffdock.system import DockingSystem
 
 F_LIM = 40.0  # N, Table II
 BAND = (36.0, 45.0)  # N: "held near 40 N during docking" (Fig 15), the brief's band
@@ -31,11 +34,22 @@ def paper_run():
     return simulate(load_scenario("paper"))
 
 
+def blocks(scenario):
+    """Slices of the state: the object's pose, its rate, and the robot's Pinocchio ``v``."""
+    system = DockingSystem(scenario)
+    obj, robot, nv = system.part("object").states, system.part("robot").states, system.robot.nv
+    return (
+        slice(obj.start, obj.start + 3),
+        slice(obj.start + 3, obj.stop),
+        slice(robot.start + nv, robot.stop),
+    )
+
+
 def object_momentum(result: Result) -> np.ndarray:
     """(N, 3) p_x, p_y, L_z about the origin of the object, from its own state only."""
-    lay = DockingSystem(result.scenario).layout
+    pose, twist, _ = blocks(result.scenario)
     op = result.scenario.object
-    (x, y, _), (vx, vy, w) = result.state[:, lay.obj_pose].T, result.state[:, lay.obj_vel].T
+    (x, y, _), (vx, vy, w) = result.state[:, pose].T, result.state[:, twist].T
     return np.stack([op.mass * vx, op.mass * vy, op.inertia * w + op.mass * (x * vy - y * vx)], 1)
 
 
@@ -87,6 +101,20 @@ def test_force_picture_holds_for_unknown_object_mass_and_stiff_gripper(name, ove
     check_force_picture(simulate(scenario), f"{name} {overrides}")
 
 
+def test_paper_scenario_with_hunt_crossley_contacts_grasps_and_runs_to_the_end():
+    # contact.law = "hunt_crossley" with its default parameters (ffdock.grasp): the same
+    # manoeuvre makes contact, engages force control before t0, holds the object through
+    # docking and conserves momentum as the paper's law does.
+    r = simulate(load_scenario("paper", {"contact.law": "hunt_crossley"}))
+    assert r.status == "ok" and r.t[-1] == T_END
+    assert np.all(r.force[r.phase == "dock"] > 0.0)
+    assert not any(e.kind in ("contact_lost", "grasp_lost") for e in r.events)
+    for arm in r.tips:
+        assert any(e.kind == "force_control_on" and e.arm == arm and e.t < T0 for e in r.events)
+    drift = r.momentum_drift()
+    assert drift["linear_rel"] < 1e-8 and drift["angular_rel"] < 1e-8, drift
+
+
 # --------------------------------------------------------------------------- tracking
 
 
@@ -126,7 +154,7 @@ def test_base_rotation_follows_from_momentum_exchange(paper_run):
     because the arms and the object exchange momentum with it.
     """
     r = paper_run
-    lay = DockingSystem(r.scenario).layout
+    _, _, v_slice = blocks(r.scenario)
     model = ffdock.load_robot().model
     data = model.createData()
     obj = object_momentum(r)
@@ -136,7 +164,7 @@ def test_base_rotation_follows_from_momentum_exchange(paper_run):
     nb = 3
     err_v, bound_v, drift = [], [], []
     for i in range(r.t.size):
-        q, v = r.q[i], r.state[i, lay.v]
+        q, v = r.q[i], r.state[i, v_slice]
         # Robot momentum by Pinocchio (centroidal, shifted to the origin).
         hg = pin.computeCentroidalMomentum(model, data, q, v)
         p = hg.linear[:2]
@@ -168,7 +196,7 @@ def test_base_rotation_follows_from_momentum_exchange(paper_run):
     obj_scale = np.abs(obj).max()
     assert max(drift) < 1e-8 * obj_scale
     # Not vacuous: the base really turns, by far more than the errors above.
-    omega = r.state[:, lay.v][:, 2]
+    omega = r.state[:, v_slice][:, 2]
     assert np.abs(omega).max() > 1e-2  # rad/s
     phi = r.base[:, 2]
     assert abs(phi[-1]) > 1e-4, f"phi_end = {phi[-1]:.3g} rad"
@@ -256,16 +284,13 @@ def test_result_arrays_are_read_only_and_time_major(paper_run):
             a[0] = a[0]
     assert r.state.shape == (n, 38)
     assert r.tip.shape == r.tip_ref.shape == (n, 2, 2)
-    # state[:, 7:14] is Pinocchio's v (the layout the brief documents).
-    assert DockingSystem(r.scenario).layout.v == slice(7, 14)
+    # state[:, 7:14] is Pinocchio's v (the robot's block comes first: qm, then v).
+    assert blocks(r.scenario)[2] == slice(7, 14)
 
 
 # --------------------------------------------------------------------------- output files
 
-CSV_HEADER = (
-    "t, phase, x_ref_R, y_ref_R, x_R, y_R, x_ref_L, y_ref_L, x_L, y_L, F_R, F_L, "
-    "gamma_R, gamma_L, base_x, base_y, base_phi, obj_x, obj_y, obj_phi, p_x, p_y, L_z"
-).split(", ")
+CSV_HEADER = PAPER_CSV_HEADER  # README: the 23 columns, for the paper's arms R and L
 
 
 def test_save_writes_csv_npz_and_summary(paper_run, tmp_path):

@@ -18,7 +18,7 @@ import pytest
 import ffdock
 from ffdock import cli
 from ffdock.scenario import load_scenario
-from ffdock.sweep import BAND, COLUMNS, parse_vary, plot_force_band, sweep
+from ffdock.sweep import BAND, columns, parse_vary, plot_force_band, sweep
 
 SRC = Path(ffdock.__file__).resolve().parents[1]
 MASSES = [1, 2, 5, 10, 20, 50, 100]
@@ -75,7 +75,7 @@ def test_process_pool_and_dask_cluster_give_identical_rows(workers_find_ffdock, 
     # What was written is what was returned.
     written = read_rows(tmp_path / "pool" / "sweep.csv")
     assert [r["status"] for r in written] == [r["status"] for r in on_pool.rows]
-    assert list(written[0]) == ["index", *SMALL, *COLUMNS]
+    assert list(written[0]) == ["index", *SMALL, *columns(("R", "L"))]
 
 
 class RecordingExecutor(Executor):
@@ -231,8 +231,7 @@ def test_force_band_plot_has_band_f_lim_both_arms_and_units(tmp_path, workers_fi
     ax = fig.axes[0]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "band [36, 45] N" in labels and "F_lim = 40 N" in labels
-    assert any(lab.startswith("right arm") for lab in labels)
-    assert any(lab.startswith("left arm") for lab in labels)
+    assert "arm R: min..max" in labels and "arm L: min..max" in labels  # robot.labels
     assert ax.get_xlabel() == "object.mass (kg)" and ax.get_xscale() == "log"
     assert "(N)" in ax.get_ylabel()
     # Short runs never reach the docking phase: not in band, and said why.

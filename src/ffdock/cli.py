@@ -270,7 +270,8 @@ def _overrides(texts: list[str]) -> dict:
 
 def _dock(args) -> int:
     from .scenario import load_scenario
-    from .simulate import DockingSystem, simulate
+    from .simulate import simulate
+    from .system import DockingSystem
 
     if not args.speed > 0:
         raise InputError("--speed", f"got {args.speed!r}", "expected a number > 0")
@@ -345,11 +346,11 @@ def _band(text: str) -> tuple[float, float]:
 
 def _print_sweep(result, out: Path) -> None:
     keys = list(result.vary)
-    header = ["run", *keys, "status", "F right (N)", "F left (N)", "in band"]
+    header = ["run", *keys, "status", *(f"F {arm} (N)" for arm in result.labels), "in band"]
     table = []
     for r in result.rows:
         band = []
-        for arm in ("R", "L"):
+        for arm in result.labels:
             lo, hi = r[f"dock_F_min_{arm}"], r[f"dock_F_max_{arm}"]
             band.append("-" if lo is None else f"{lo:.2f} .. {hi:.2f}")
         values = [str(r[k]) for k in keys]

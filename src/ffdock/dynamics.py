@@ -33,6 +33,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import partial
 from importlib import resources
 from pathlib import Path
 
@@ -43,6 +44,7 @@ from .errors import InputError, ModelError, check_finite_array
 
 __all__ = [
     "Robot",
+    "RobotPass",
     "center_of_mass",
     "configuration",
     "configuration_rate",
@@ -66,6 +68,7 @@ __all__ = [
 ]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_EYE3 = np.eye(3)
 
 #: Root joint types ffdock understands, by Pinocchio's short name: task dimension.
 _ROOTS = {"planar": ("JointModelPlanar", 2), "prismatic": ("JointModelPX", 1)}
@@ -159,8 +162,11 @@ class Robot:
         return "\n".join(lines)
 
 
-def _check_urdf_text(path: Path) -> None:
-    """Reject what Pinocchio would refuse with an unclear message, or silently accept."""
+def _check_urdf_text(path: Path) -> list[str]:
+    """Reject what Pinocchio would refuse with an unclear message, or silently accept.
+
+    Returns the tree's leaves: the links that are no joint's parent, in the file's order.
+    """
     try:
         tree = ET.parse(path)
     except ET.ParseError as exc:
@@ -199,12 +205,16 @@ def _check_urdf_text(path: Path) -> None:
                     f"inertia {key} is {raw}",
                     "expected a finite moment of inertia > 0 kg m^2",
                 )
+    parents = {
+        parent.get("link") for joint in root.iter("joint") for parent in joint.iter("parent")
+    }
+    return [link.get("name") for link in root.iter("link") if link.get("name") not in parents]
 
 
 def load_robot(
     path: str | Path | None = None,
     *,
-    tips: Sequence[str] = ("right_tip", "left_tip"),
+    tips: Sequence[str] | None = None,
     root: str = "planar",
 ) -> Robot:
     """Load a free-floating robot from a URDF.
@@ -214,8 +224,10 @@ def load_robot(
     path : str or Path, optional
         URDF file. Default: the paper's robot, ``urdf/dual_arm_free_flyer.urdf``
         shipped with ffdock.
-    tips : sequence of str
-        Names of the arm tip frames, one per arm.
+    tips : sequence of str, optional
+        Names of the arm tip frames, one per arm, in arm order. Default: the
+        tree's leaves (the links that are no joint's parent), in the order the
+        file declares them.
     root : {"planar", "prismatic"}
         Expected type of the root joint (from the ``world`` link): ``planar`` for
         the space robot, ``prismatic`` (along x) for the one-DOF model of Fig 1.
@@ -238,7 +250,7 @@ def load_robot(
     try:
         if not path.is_file():
             raise ModelError(str(path), "no such file", "expected the path of a URDF file")
-        _check_urdf_text(path)
+        leaves = _check_urdf_text(path)
     except OSError as exc:  # unreadable, a name too long, ...
         raise ModelError(
             str(path)[:200],
@@ -276,6 +288,11 @@ def load_robot(
                 "expected every moving body to have a mass > 0 kg",
             )
     nb = model.nvs[1]
+    tips = tuple(leaves if tips is None else tips)
+    if not tips or len(set(tips)) != len(tips):
+        raise ModelError(
+            str(path), f"tips {list(tips)}", "expected one or more distinct tip frame names"
+        )
     tip_frames, arm_dofs = [], []
     for tip in tips:
         if not model.existFrame(tip):
@@ -297,7 +314,7 @@ def load_robot(
         model=model,
         source=str(path),
         root=root,
-        tips=tuple(tips),
+        tips=tips,
         tip_frames=tuple(tip_frames),
         arm_dofs=tuple(arm_dofs),
         joint_names=joint_names,
@@ -310,13 +327,14 @@ def load_robot(
 
 
 def configuration(robot: Robot, qm: np.ndarray) -> np.ndarray:
-    """Pinocchio's ``q`` (nq,) from the paper's minimal coordinates ``qm`` (nv,)."""
+    """Pinocchio's ``q`` (..., nq) from the paper's minimal coordinates ``qm`` (..., nv)."""
+    qm = np.asarray(qm, dtype=float)
     if robot.root == "prismatic":
-        return np.array(qm, dtype=float)
-    q = np.empty(robot.nq)
-    q[0:2] = qm[0:2]
-    q[2], q[3] = np.cos(qm[2]), np.sin(qm[2])
-    q[4:] = qm[3:]
+        return qm.copy()
+    q = np.empty((*qm.shape[:-1], robot.nq))
+    q[..., 0:2] = qm[..., 0:2]
+    q[..., 2], q[..., 3] = np.cos(qm[..., 2]), np.sin(qm[..., 2])
+    q[..., 4:] = qm[..., 3:]
     return q
 
 
@@ -456,7 +474,8 @@ def tip_velocity(
     """Tip velocity in the world frame, (task_dim,) in m/s, from Pinocchio's ``v``."""
     fid = robot.tip_frames[robot.tip_index(tip)]
     pin.forwardKinematics(robot.model, data, q, v)
-    return pin.getFrameVelocity(robot.model, data, fid, _LWA).linear[_rows(robot)].copy()
+    motion = pin.getFrameVelocity(robot.model, data, fid, _LWA)  # its views die with it
+    return motion.linear[_rows(robot)].copy()
 
 
 def tip_jacobian_time_derivative(
@@ -486,6 +505,69 @@ def tip_jacobian_time_derivative(
     c, s, omega = q[2], q[3], v[2]
     dT[0:2, 0:2] = omega * np.array([[-s, c], [-c, -s]])  # d/dt R(phi)^T
     return dJ @ T + J @ dT
+
+
+class RobotPass:
+    """One Pinocchio pass over a robot per evaluation of a right-hand side, on its own ``pin.Data``.
+
+    What the closed loop of :mod:`ffdock.impedance` and the docking system of
+    :mod:`ffdock.system` read from Pinocchio: :meth:`dynamics` runs
+    ``computeAllTerms`` (M, h, the joint Jacobians and their time variation) and
+    the frames' placements, and returns the tips' Jacobians and their time
+    variations; :meth:`kinematics` runs the forward kinematics and the momentum only. The
+    compiled kernels read the results through the live views :attr:`M`,
+    :attr:`nle`, :attr:`base` and :attr:`tips`, which Pinocchio overwrites in place.
+
+    Parameters
+    ----------
+    robot : Robot
+    """
+
+    def __init__(self, robot: Robot):
+        model = robot.model
+        self.robot, self.data = robot, model.createData()
+        data = self.data
+        self._jacobians = tuple(
+            partial(get, model, data, f, _LWA)
+            for get in (pin.getFrameJacobian, pin.getFrameJacobianTimeVariation)
+            for f in robot.tip_frames
+        )
+        self._velocities = tuple(
+            partial(pin.getFrameVelocity, model, data, f, _LWA) for f in robot.tip_frames
+        )
+        self.M, self.nle = data.M, data.nle
+        """Views of the mass matrix (its upper triangle is Pinocchio's) and of ``h(q, v)``."""
+        self.base = data.oMi[1].translation
+        """View of the root body's position (the base's centre of mass), world."""
+        self.tips = [data.oMf[f].translation for f in robot.tip_frames]
+        """Views of the tips' positions, world, in arm order."""
+
+    def dynamics(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Pass at ``(q, v)``; the tips' Jacobians, then their time variations, (6, nv) each.
+
+        LOCAL_WORLD_ALIGNED (linear rows first), with respect to Pinocchio's ``v``.
+        """
+        model, data = self.robot.model, self.data
+        pin.computeAllTerms(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        return tuple(get() for get in self._jacobians)
+
+    def kinematics(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Forward kinematics, centre of mass and momentum at ``(q, v)``, and the tips' placements.
+
+        Returns
+        -------
+        tip_velocities : numpy.ndarray
+            (n_tips, 3), world frame, m/s.
+        p, L : numpy.ndarray
+            The robot's linear momentum and angular momentum about the world origin,
+            (3,) each, as :func:`momentum` gives them.
+        """
+        model, data = self.robot.model, self.data
+        pin.computeCentroidalMomentum(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        motions = [get() for get in self._velocities]  # alive while their views are read
+        return (np.array([m.linear for m in motions]), *_momentum_about_origin(data))
 
 
 # --------------------------------------------------------------------------- dynamics
@@ -556,11 +638,20 @@ def momentum(
 
     Both in the world frame; for the planar robot the planar parts are
     ``p[:2]`` and ``L[2]`` (kg m^2/s). Computed from Pinocchio's centroidal
-    momentum, shifted from the centre of mass to the origin.
+    momentum, moved from the centre of mass to the origin.
     """
-    h = pin.computeCentroidalMomentum(robot.model, data, q, v)
-    p = h.linear.copy()
-    return p, h.angular + np.cross(data.com[0], p)
+    pin.computeCentroidalMomentum(robot.model, data, q, v)
+    return _momentum_about_origin(data)
+
+
+def _momentum_about_origin(data: pin.Data) -> tuple[np.ndarray, np.ndarray]:
+    """``(p, L)`` about the world origin from the centroidal momentum left in ``data``.
+
+    Pinocchio's ``hg`` is expressed at the centre of mass with world axes; the
+    frame at the centre of mass acts on it as a force: ``L = L_G + c x p``.
+    """
+    h = pin.SE3(_EYE3, data.com[0]).act(data.hg)
+    return h.linear.copy(), h.angular.copy()
 
 
 def _root_momentum(robot: Robot, data: pin.Data, p: np.ndarray, L: np.ndarray) -> np.ndarray:

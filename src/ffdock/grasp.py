@@ -1,41 +1,74 @@
-"""The floating object and the tip-object contact (MODEL.md section 2).
+"""The floating object and the tip-object contact laws (MODEL.md section 2).
 
-The object is a free planar rigid body (mass M_b, inertia I_b) with two parallel
-faces a distance ``width`` apart along its x-axis; arm 0 presses on the ``+x``
-face, arm 1 on the ``-x`` face. Each contact has
+The object is a free planar rigid body (mass M_b, inertia I_b). Each arm
+presses one flat face of it (:class:`Face`): compression
+``delta = offset - (p_tip - p_obj) . n`` with ``n`` the face's outward normal,
+tangential offset ``s`` of the tip from the pad's anchor along ``t = z x n``.
+A contact law gives
 
-- a **normal** gripper part: compression ``delta = width/2 - (p_tip - p_obj) . n``
-  with ``n`` the face's outward normal, force ``F = K_g delta + R_g delta_dot``
-  pushing the tip out along ``n`` while in contact, never pulling;
-- a **tangential** soft pad: ``F_t = -(K_p s + R_p s_dot)`` along the face
-  tangent ``t = z x n``, with ``s`` the tip's offset from the face centre (the
-  initial contact point), active while in contact.
+- a **normal** force ``F`` pushing the tip out along ``n`` while in contact,
+  never pulling: the paper's gripper spring-damper ``F = K_g delta + R_g delta_dot``
+  (:class:`ContactParams`, law ``"paper"``) or Hunt and Crossley's
+  ``F = K delta^n + lambda delta^n delta_dot`` (:class:`HuntCrossleyParams`,
+  law ``"hunt_crossley"``);
+- a **tangential** soft pad, the same for every law: ``F_t = -(K_p s + R_p s_dot)``,
+  active while in contact.
 
 The force ``F n + F_t t`` acts on the tip and its opposite on the object, both at
 the tip point, so robot plus object conserve momentum exactly. The controller
-never reads anything here. These are pure functions of positions and
-velocities; which contacts are *in contact* is a mode that the simulator holds
-between solver events (see :func:`contact_switch`).
+never reads anything here. Which contacts are *in contact* is a mode that the
+simulator holds between solver events; each law's ``switch`` (N) is positive
+exactly where its contact is active.
+
+The laws are compiled (:mod:`ffdock._grasp`); the functions here run that same
+code. A scenario chooses a law by name: ``[contact] law = "hunt_crossley"``
+(:data:`CONTACT_LAWS`), its parameters beside it.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
+from ._ext import load
 from .errors import NONNEGATIVE, POSITIVE, check_fields
+from .hybrid import Switch, Watch
+
+_grasp = load("_grasp")
+Face = _grasp.Face
 
 __all__ = [
+    "CONTACT_LAWS",
+    "CONTACT_OUTPUTS",
     "Contact",
     "ContactParams",
+    "Face",
+    "HuntCrossleyParams",
     "ObjectParams",
+    "PadParams",
     "contact_force",
     "contact_switch",
     "object_acceleration",
+    "object_momentum",
 ]
+
+#: The outputs of every contact law, in the order its kernel writes them (SI units, world):
+#: the force on the tip (x, y), the normal force F, the pad force F_t, the compression
+#: delta, its rate, the tangential offset s from the pad's anchor, and the switch.
+CONTACT_OUTPUTS = (
+    "force_x",
+    "force_y",
+    "normal",
+    "tangential",
+    "compression",
+    "compression_rate",
+    "slip",
+    "switch",
+)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -50,15 +83,33 @@ class ObjectParams:
     def __post_init__(self):
         check_fields(self, {"mass": POSITIVE, "inertia": POSITIVE})
 
+    def kernel(self) -> _grasp.RigidBody:
+        """The compiled body that the simulator's right-hand side runs."""
+        return _grasp.RigidBody(mass=self.mass, inertia=self.inertia)
+
+
+_PAD_RULES = {"K_p": POSITIVE, "R_p": NONNEGATIVE, "crush_limit": POSITIVE}
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class ContactParams:
-    """Gripper and pad compliance of each tip-object contact (Table II)."""
+class PadParams:
+    """What every contact law has: the tangential soft pad and the crush diagnostic (Table II).
 
-    K_g: float = 100.0
-    """Gripper stiffness K_g, N/m (Table II, "Gripper stiffness")."""
-    R_g: float = 10.0
-    """Gripper damping R_g, N s/m (Table II, "Gripper damping")."""
+    Each law subclasses it with its normal law's parameters, its name :attr:`law`
+    and a method ``kernel()`` that builds its compiled law (:mod:`ffdock._grasp`).
+    """
+
+    law: ClassVar[str] = ""
+    """The law's name in a scenario (``[contact] law = ...``); set by each law."""
+    #: The law's modes, guards (values its kernel writes: the switch, then the crush
+    #: margin ``F - crush_limit``) and what each guard does.
+    MODES: ClassVar[tuple[str, ...]] = ("in_contact",)
+    GUARDS: ClassVar[tuple[str, ...]] = ("switch", "crush")
+    SWITCHES: ClassVar[tuple[Switch, ...]] = (
+        Switch(guard=0, mode=0, on="contact_on", off="contact_lost", off_engaged="grasp_lost"),
+    )
+    WATCHES: ClassVar[tuple[Watch, ...]] = (Watch(guard=1, event="crush"),)
+
     K_p: float = 1000.0
     """Pad stiffness K_p, N/m (Table II, "Pad stiffness")."""
     R_p: float = 100.0
@@ -66,17 +117,70 @@ class ContactParams:
     crush_limit: float = 60.0
     """Normal force above which the object is flagged as crushed, N (not in the paper; diagnostic only)."""
 
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ContactParams(PadParams):
+    """The paper's gripper and pad compliance of each tip-object contact (Table II), law ``"paper"``.
+
+    Normal force ``F = max(0, K_g delta + R_g delta_dot)`` in contact, which holds
+    while ``min(K_g delta, K_g delta + R_g delta_dot) > 0``.
+    """
+
+    law: ClassVar[str] = "paper"
+
+    K_g: float = 100.0
+    """Gripper stiffness K_g, N/m (Table II, "Gripper stiffness")."""
+    R_g: float = 10.0
+    """Gripper damping R_g, N s/m (Table II, "Gripper damping")."""
+
+    def __post_init__(self):
+        check_fields(self, {**_PAD_RULES, "K_g": POSITIVE, "R_g": NONNEGATIVE})
+
+    def kernel(self) -> _grasp.PaperContact:
+        """The compiled law that the simulator's right-hand side runs."""
+        return _grasp.PaperContact(
+            K_g=self.K_g, R_g=self.R_g, K_p=self.K_p, R_p=self.R_p, crush_limit=self.crush_limit
+        )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class HuntCrossleyParams(PadParams):
+    """Hunt and Crossley's nonlinear contact, law ``"hunt_crossley"`` (Hunt and Crossley 1975).
+
+    Normal force ``F = max(0, K delta^n + lambda delta^n delta_dot)``: it vanishes
+    with the compression, so it does not jump at impact, and its damping gives a
+    coefficient of restitution ``e`` with ``lambda = 3 (1 - e) K / (2 v_in)`` for an
+    impact at speed ``v_in`` (``e`` near 1). The standard contact of space-robot
+    capture studies. The defaults hold 40 N at 0.35 m of compression, like the
+    paper's gripper (K_g = 100 N/m holds it at 0.4 m), and damp about as much there.
+    """
+
+    law: ClassVar[str] = "hunt_crossley"
+
+    K: float = 200.0
+    """Contact stiffness K, N/m^n."""
+    n: float = 1.5
+    """Force exponent n, dimensionless (3/2: Hertz's law for spheres)."""
+    lam: float = 50.0
+    """Hysteretic damping lambda, N s/m^(n+1)."""
+
     def __post_init__(self):
         check_fields(
-            self,
-            {
-                "K_g": POSITIVE,
-                "R_g": NONNEGATIVE,
-                "K_p": POSITIVE,
-                "R_p": NONNEGATIVE,
-                "crush_limit": POSITIVE,
-            },
+            self, {**_PAD_RULES, "K": POSITIVE, "n": {"low": 1.0, "high": 3.0}, "lam": NONNEGATIVE}
         )
+
+    def kernel(self) -> _grasp.HuntCrossleyContact:
+        """The compiled law that the simulator's right-hand side runs."""
+        return _grasp.HuntCrossleyContact(
+            K=self.K, n=self.n, lam=self.lam, K_p=self.K_p, R_p=self.R_p,
+            crush_limit=self.crush_limit,
+        )  # fmt: skip
+
+
+#: The contact laws a scenario can choose (``[contact] law = ...``), by name.
+CONTACT_LAWS: dict[str, type[PadParams]] = {
+    cls.law: cls for cls in (ContactParams, HuntCrossleyParams)
+}
 
 
 class Contact(NamedTuple):
@@ -89,13 +193,13 @@ class Contact(NamedTuple):
     tangential: float
     """Pad force F_t along the face tangent ``t`` (signed)."""
     compression: float
-    """Gripper compression delta (negative: the tip is off the face)."""
+    """Compression delta (negative: the tip is off the face)."""
     compression_rate: float
     """d(delta)/dt, m/s."""
     slip: float
-    """Tangential offset s of the tip from the face centre."""
+    """Tangential offset s of the tip from the pad's anchor."""
     switch: float
-    """:func:`contact_switch` value, N: in contact where > 0."""
+    """The law's switch, N: in contact where > 0."""
 
     @property
     def friction_ratio(self) -> float:
@@ -103,90 +207,45 @@ class Contact(NamedTuple):
         return abs(self.tangential) / self.normal if self.normal > 0 else math.nan
 
 
-def contact_switch(params: ContactParams, delta: float, delta_dot: float) -> float:
-    """Where a contact is active: ``min(K_g delta, K_g delta + R_g delta_dot)`` > 0 (N).
-
-    Both the compression and the spring-damper force must be positive; this
-    continuous function crosses zero at every change, so a solver event can
-    stop on it.
-    """
-    spring = params.K_g * delta
-    return min(spring, spring + params.R_g * delta_dot)
-
-
 def contact_force(
-    params: ContactParams,
-    tip: tuple[np.ndarray, np.ndarray],
-    body: tuple[np.ndarray, np.ndarray],
-    half_width: float,
-    side: int,
+    params: PadParams,
+    tip: tuple[Sequence[float], Sequence[float]],
+    body: tuple[Sequence[float], Sequence[float]],
+    face: Face,
     active: bool | None = None,
 ) -> Contact:
-    """Contact force between a tip and a face of the object.
+    """Contact force between a tip and a face of the object, by the law of ``params``.
 
     Parameters
     ----------
-    params : ContactParams
+    params : ContactParams or HuntCrossleyParams
+        The law and its parameters.
     tip : (position, velocity)
         Tip position (2,) m and velocity (2,) m/s, world frame.
     body : (pose, twist)
         Object pose ``(x, y, phi)`` and its rate ``(x_dot, y_dot, phi_dot)``, world frame.
-    half_width : float
-        Half the uncompressed width of the object, m.
-    side : {+1, -1}
-        Which face: ``+1`` the face at ``+half_width`` on the object's x-axis.
+    face : Face
+        The face the tip presses, in the object's frame.
     active : bool, optional
         Contact mode held by a simulator between events. ``None``: decide from
-        the state (active where :func:`contact_switch` > 0).
+        the state (active where the law's switch is > 0).
 
     Returns
     -------
     Contact
     """
-    (px, py), (vx, vy) = tip[0], tip[1]
-    (ox, oy, phi), (ovx, ovy, omega) = body[0], body[1]
-    nx, ny = side * math.cos(phi), side * math.sin(phi)
-    fx, fy, *rest = _contact_terms(
-        params, px, py, vx, vy, ox, oy, nx, ny, ovx, ovy, omega, half_width, active
-    )
+    fx, fy, *rest = params.kernel().contact(face, tip, body, active)
     return Contact(np.array([fx, fy]), *rest)
 
 
-def _contact_terms(
-    params, px, py, vx, vy, ox, oy, nx, ny, ovx, ovy, omega, half_width, active,
-    minimum=min, maximum=max,
-):  # fmt: skip
-    """The arithmetic of :func:`contact_force`, unpacked; ``(nx, ny)`` is the face's normal.
+def contact_switch(params: PadParams, delta: float, delta_dot: float) -> float:
+    """The law's switch (N) at compression ``delta`` (m) and rate ``delta_dot`` (m/s).
 
-    On floats it is what the simulator's right-hand side calls; with array
-    arguments and NumPy's ``minimum`` and ``maximum`` it evaluates many samples
-    at once (``active`` must then be given, one bool for all of them).
-
-    Returns
-    -------
-    tuple of float or numpy.ndarray
-        ``(force_x, force_y)`` on the tip, then the other fields of
-        :class:`Contact` in order: normal, tangential, compression,
-        compression_rate, slip, switch.
+    Positive exactly where the contact is active (the compression and the force
+    both positive); it crosses zero at every change, so a solver event can stop
+    on it. For the paper's law ``min(K_g delta, K_g delta + R_g delta_dot)``.
     """
-    tx, ty = -ny, nx
-    rx, ry = px - ox, py - oy
-    wx, wy = vx - ovx, vy - ovy  # tip velocity relative to the object's centre
-    r_n, r_t = rx * nx + ry * ny, rx * tx + ry * ty
-    delta = half_width - r_n
-    delta_dot = -(wx * nx + wy * ny) - omega * r_t  # d/dt n = omega t
-    s_dot = (wx * tx + wy * ty) - omega * r_n  # d/dt t = -omega n
-    spring, damped = params.K_g * delta, params.K_g * delta + params.R_g * delta_dot
-    switch = minimum(spring, damped)  # contact_switch
-    if active is None:
-        active = switch > 0
-    if active:
-        normal = maximum(0.0, damped)
-        tangential = -(params.K_p * r_t + params.R_p * s_dot)
-    else:
-        normal = tangential = 0.0
-    fx, fy = normal * nx + tangential * tx, normal * ny + tangential * ty
-    return fx, fy, normal, tangential, delta, delta_dot, r_t, switch
+    return params.kernel().switch(delta, delta_dot)
 
 
 def object_acceleration(
@@ -196,6 +255,7 @@ def object_acceleration(
 
     Parameters
     ----------
+    params : ObjectParams
     pose : numpy.ndarray
         Object pose ``(x, y, phi)``.
     tips : numpy.ndarray
@@ -203,19 +263,19 @@ def object_acceleration(
     tip_forces : numpy.ndarray
         Forces on the tips (n, 2); the object receives their opposites.
     """
-    tips, tip_forces = np.asarray(tips, dtype=float), np.asarray(tip_forces, dtype=float)
-    return np.array(
-        _object_acceleration_terms(
-            params, pose[0], pose[1], tips.reshape(-1).tolist(), tip_forces.reshape(-1).tolist()
-        )
+    return params.kernel().accelerate(pose, tips, tip_forces)
+
+
+def object_momentum(params: ObjectParams, pose: np.ndarray, twist: np.ndarray) -> np.ndarray:
+    """The object's momentum ``(p_x, p_y, L_z)`` (kg m/s, kg m^2/s), L_z about the world origin.
+
+    ``p = M_b v`` and ``L_z = I_b omega + M_b (x v_y - y v_x)``, for a pose ``(x, y, phi)``
+    and its rate ``(v_x, v_y, omega)`` of shape (..., 3) each; the result is (..., 3).
+    """
+    pose, twist = np.asarray(pose, dtype=float), np.asarray(twist, dtype=float)
+    m, (x, y), (vx, vy, w) = (
+        params.mass,
+        np.moveaxis(pose[..., :2], -1, 0),
+        np.moveaxis(twist, -1, 0),
     )
-
-
-def _object_acceleration_terms(params, ox, oy, tips, tip_forces):
-    """:func:`object_acceleration` on floats: ``tips`` and ``tip_forces`` are flat lists ``[x0, y0, x1, ...]``."""
-    fx = fy = torque = 0.0
-    for i in range(0, len(tips), 2):
-        f_x, f_y = tip_forces[i], tip_forces[i + 1]
-        fx, fy = fx - f_x, fy - f_y
-        torque -= (tips[i] - ox) * f_y - (tips[i + 1] - oy) * f_x
-    return fx / params.mass, fy / params.mass, torque / params.inertia
+    return np.stack([m * vx, m * vy, params.inertia * w + m * (x * vy - y * vx)], axis=-1)

@@ -16,28 +16,38 @@ exactly by solving the robot's, the foundations' and the efforts' equations
 together, one linear system per evaluation; ``gamma`` is held constant inside
 that term (its rate is neglected there, MODEL.md section 3).
 
-The adaptive modulation of the foundation gain (Eqs 14-15) is
-:class:`AdaptiveGainParams` with the pure functions :func:`gamma` and
-:func:`y_rate`, and :func:`switching_function` where the solver must stop.
+What sets ``gamma`` is a *force-limit law*, chosen by name in a scenario
+(``[force_limit] law = ...``, :data:`FORCE_LIMIT_LAWS`): the paper's adaptive
+modulation of Eqs 14-15 is :class:`AdaptiveGainParams` (law ``"paper"``), with
+the functions :func:`gamma`, :func:`y_rate` and :func:`switching_function`.
+
+The laws and the closed loop are compiled (:mod:`ffdock._impedance`): the
+functions and :class:`ClosedLoop` here run that same code, which is also what
+the docking simulator runs.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import partial
+from typing import ClassVar
 
 import numpy as np
 import pinocchio as pin
 
 from . import dynamics as dy
+from ._ext import load
 from .errors import NONNEGATIVE, POSITIVE, InputError, check_fields
+from .hybrid import Switch, Watch
+
+_impedance = load("_impedance")
 
 __all__ = [
+    "FORCE_LIMIT_LAWS",
     "AdaptiveGainParams",
     "ClosedLoop",
     "ControllerParams",
+    "ForceLimitParams",
     "FoundationParams",
     "admittance",
     "gamma",
@@ -46,8 +56,6 @@ __all__ = [
     "switching_function",
     "y_rate",
 ]
-
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -107,15 +115,52 @@ class FoundationParams:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class AdaptiveGainParams:
-    """Adaptive modulation of the foundation compensation gain gamma (Eqs 14-15, Table II).
+class ForceLimitParams:
+    """What every force-limit law has: the limit it holds the gripping force at.
 
-    ``gamma = 1 - swi(F, F_lim) [K_ini + K_GP (F - F_lim) + K_GI Y]`` and
-    ``Y_dot = -tau_r Y + swi(F, F_lim) (F - F_lim)``, ``tau_r = K_tau / R_tau``.
+    Each law subclasses it with its parameters, its name :attr:`law`, a method
+    ``kernel()`` that builds its compiled law (:mod:`ffdock._impedance`), and the
+    description of what that kernel integrates and switches, per arm: the names of
+    its states, modes, guard values and outputs (the first output is ``gamma``),
+    and its :class:`~ffdock.hybrid.Switch` and :class:`~ffdock.hybrid.Watch` guards.
     """
+
+    law: ClassVar[str] = ""
+    """The law's name in a scenario (``[force_limit] law = ...``); set by each law."""
+    STATES: ClassVar[tuple[str, ...]] = ()
+    MODES: ClassVar[tuple[str, ...]] = ()
+    GUARDS: ClassVar[tuple[str, ...]] = ()
+    OUTPUTS: ClassVar[tuple[str, ...]] = ("gamma",)
+    SWITCHES: ClassVar[tuple[Switch, ...]] = ()
+    WATCHES: ClassVar[tuple[Watch, ...]] = ()
 
     F_lim: float = 40.0
     """Limiting gripper force F_lim, N, a magnitude (Table II; the left arm's -40 N is the same limit pointing left)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AdaptiveGainParams(ForceLimitParams):
+    """The paper's adaptive modulation of the foundation compensation gain gamma (Eqs 14-15, Table II).
+
+    ``gamma = 1 - swi(F, F_lim) [K_ini + K_GP (F - F_lim) + K_GI Y]`` and
+    ``Y_dot = -tau_r Y + swi(F, F_lim) (F - F_lim)``, ``tau_r = K_tau / R_tau``.
+    Law ``"paper"``: its state is ``Y`` (N s), its mode ``swi`` (1: force control
+    on), switched where ``F - F_lim`` crosses zero; ``Y`` is reset to 0 when
+    force control stops (MODEL.md section 3).
+    """
+
+    law: ClassVar[str] = "paper"
+    STATES: ClassVar[tuple[str, ...]] = ("Y",)
+    MODES: ClassVar[tuple[str, ...]] = ("swi",)
+    GUARDS: ClassVar[tuple[str, ...]] = ("force_error",)
+    OUTPUTS: ClassVar[tuple[str, ...]] = ("gamma",)
+    SWITCHES: ClassVar[tuple[Switch, ...]] = (
+        Switch(
+            guard=0, mode=0, on="force_control_on", off="force_control_off", reset=(0,),
+            engages=True,
+        ),
+    )  # fmt: skip
+
     K_ini: float = 0.0
     """Constant K_ini, dimensionless (Table II, "Constant")."""
     K_GP: float = 0.1
@@ -145,50 +190,42 @@ class AdaptiveGainParams:
         """Gain relaxation rate tau_r = K_tau / R_tau, 1/s (Eq 15)."""
         return self.K_tau / self.R_tau
 
+    def kernel(self) -> _impedance.PaperForceLimit:
+        """The compiled law that the simulator's right-hand side runs."""
+        return _impedance.PaperForceLimit(
+            F_lim=self.F_lim, K_ini=self.K_ini, K_GP=self.K_GP, K_GI=self.K_GI, tau_r=self.tau_r
+        )
+
+
+#: The force-limit laws a scenario can choose (``[force_limit] law = ...``), by name.
+FORCE_LIMIT_LAWS: dict[str, type[ForceLimitParams]] = {
+    cls.law: cls for cls in (AdaptiveGainParams,)
+}
+
 
 def switching_function(params: AdaptiveGainParams, force: float) -> float:
     """``F - F_lim`` (N): force control is on (swi = 1) where it is >= 0 (Eq 14)."""
-    return force - params.F_lim
+    return float(params.kernel().evaluate(force, [0.0], [0])[2][0])
 
 
 def gamma(params: AdaptiveGainParams, force: float, y: float, swi: int) -> float:
-    """Foundation compensation gain of Eq 14 for a given switch state ``swi`` (0 or 1)."""
-    if not swi:
-        return 1.0
-    return 1.0 - (params.K_ini + params.K_GP * (force - params.F_lim) + params.K_GI * y)
+    """Foundation compensation gain of Eq 14 at force ``F`` (N) and ``Y`` (N s), switch ``swi`` (0 or 1)."""
+    return params.kernel().evaluate(force, [y], [swi])[0]
 
 
 def y_rate(params: AdaptiveGainParams, force: float, y: float, swi: int) -> float:
     """``dY/dt`` of Eq 15 (N): ``-tau_r Y + (F - F_lim)`` while on, 0 while off (Y is held at 0)."""
-    if not swi:
-        return 0.0
-    return -params.tau_r * y + (force - params.F_lim)
+    return float(params.kernel().evaluate(force, [y], [swi])[1][0])
 
 
 # --------------------------------------------------------------------------- closed loop
 
 
-def _fills_full_mass_matrix(model: pin.Model) -> bool:
-    """Whether ``pin.computeAllTerms`` leaves the whole symmetric mass matrix in ``data.M``.
-
-    Pinocchio's C++ algorithms write the upper triangle of M only, but the
-    Python bindings of ``crba`` and ``computeAllTerms`` (``crba_proxy`` and
-    ``computeAllTerms_proxy`` in ``bindings/python/algorithm/``, Pinocchio 2.x
-    to 3.x) zero ``data.M``, run them and mirror the upper triangle into the
-    lower one. This checks that promise on the installed Pinocchio: ``data.M``
-    is filled with NaN first, so a triangle left unwritten shows up.
-    """
-    data = model.createData()
-    data.M[:] = np.nan
-    pin.computeAllTerms(model, data, pin.neutral(model), np.zeros(model.nv))
-    return bool(np.all(np.isfinite(data.M)) and np.array_equal(data.M, data.M.T))
-
-
 class ClosedLoop:
     """Robot + one impedance controller with virtual foundation per arm, as an ODE.
 
-    The state it integrates (its own block, documented here; simulators append
-    their own states after it, see :mod:`ffdock.simulate`):
+    The state it integrates (its own block, documented here; the docking
+    system lays out its own state from its parts, :mod:`ffdock.system`):
 
     ========================  ============  ==========================================
     slice                     size          meaning
@@ -204,13 +241,13 @@ class ClosedLoop:
     ``nf = 1`` in one DOF. The controller reads the robot's state only; it never
     reads anything about a grasped object.
 
-    One evaluation is one Pinocchio pass (``computeAllTerms``: M, h, the joint
-    Jacobians and their time variation), the tips' frames and Jacobians
-    (:meth:`kinematics`), then one linear system for the accelerations, the
-    foundations' accelerations and the efforts together (:meth:`derivative`),
-    written here block by block as the equations read. This is the definition;
-    the docking simulator's right-hand side does the same algebra compiled
-    (:mod:`ffdock._rhs`) and is tested against it.
+    One evaluation is one Pinocchio pass (:class:`ffdock.dynamics.RobotPass`:
+    ``computeAllTerms``, the tips' frames, Jacobians and their time variation,
+    :meth:`kinematics`), then the compiled closed loop
+    (:class:`ffdock._impedance.LoopKernel`, :meth:`derivative`): one linear system
+    for the accelerations, the foundations' accelerations and the efforts
+    together, solved by block elimination. The docking simulator runs the same
+    kernel.
 
     Parameters
     ----------
@@ -220,7 +257,22 @@ class ClosedLoop:
     normals : sequence of array_like, optional
         Grasp normal ``n`` of each arm in the world frame (unit, (d,)); ``P = n n^T``
         selects the direction along which the foundation makes the arm compliant.
-        Default: the world x-axis (the line joining the tips of the paper's grasp).
+        Default: the world x-axis for every arm.
+    offsets : sequence of int, optional
+        Where each arm's block starts in a longer state of ``size`` entries (the
+        docking system's, whose other blocks this loop leaves alone); default:
+        the layout of the table above.
+    size : int, optional
+        The length of that longer state (required with ``offsets``).
+
+    Attributes
+    ----------
+    arms : tuple of ffdock._impedance.ImpedanceArm
+        Each arm's compiled controller.
+    kernel : ffdock._impedance.LoopKernel
+        The compiled closed loop.
+    pinocchio : ffdock.dynamics.RobotPass
+        The Pinocchio pass, with its own ``pin.Data``.
     """
 
     def __init__(
@@ -230,72 +282,54 @@ class ClosedLoop:
         foundation: FoundationParams,
         *,
         normals: Sequence[Sequence[float]] | None = None,
+        offsets: Sequence[int] | None = None,
+        size: int | None = None,
     ):
         self.robot, self.controller, self.foundation = robot, controller, foundation
-        self.model, self.data = robot.model, robot.data()
+        self.model = robot.model
         self.n_arms, self.d, self.nv, self.nb = len(robot.tips), robot.task_dim, robot.nv, robot.nb
         self.nf = 3 if self.d == 2 else 1
+        nv, nf, d, na = self.nv, self.nf, self.d, self.n_arms
         if normals is None:
-            normals = [np.eye(self.d)[0]] * self.n_arms
-        if len(normals) != self.n_arms:
-            raise InputError(
-                "normals", f"got {len(normals)}", f"expected one per arm ({self.n_arms})"
-            )
-        self.P = []
-        self._normals = []
+            normals = [np.eye(d)[0]] * na
+        if len(normals) != na:
+            raise InputError("normals", f"got {len(normals)}", f"expected one per arm ({na})")
+        unit = []
         for k, n in enumerate(normals):
             n = np.asarray(n, dtype=float).reshape(-1)
-            if n.shape != (self.d,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) == 0:
-                raise InputError(
-                    f"normals[{k}]", f"got {n}", f"expected a non-zero {self.d}-vector"
-                )
-            n = n / np.linalg.norm(n)
-            self.P.append(np.outer(n, n))
-            self._normals.append(tuple(n.tolist()))
-        fp = foundation
-        self.MF = np.array([fp.M_f, fp.M_f, fp.I_f] if self.nf == 3 else [fp.M_f])
-        self.KF, self.RF = fp.K_f, fp.R_f
-        # State layout of this block: qm, v, then per arm (q_f, q_f_dot, z).
-        nv, nf, d, na = self.nv, self.nf, self.d, self.n_arms
-        self.size = 2 * nv + na * (2 * nf + d)
-        self.arm_slices = []
-        off = 2 * nv
-        for _ in range(na):
-            self.arm_slices.append(
-                (
-                    slice(off, off + nf),
-                    slice(off + nf, off + 2 * nf),
-                    slice(off + 2 * nf, off + 2 * nf + d),
-                )
+            if n.shape != (d,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) == 0:
+                raise InputError(f"normals[{k}]", f"got {n}", f"expected a non-zero {d}-vector")
+            unit.append(n / np.linalg.norm(n))
+        block = 2 * nf + d
+        if (offsets is None) != (size is None):
+            raise InputError("offsets", "given without size", "expected both or neither")
+        if offsets is None:
+            offsets, size = [2 * nv + k * block for k in range(na)], 2 * nv + na * block
+        self.size = int(size)
+        self.arm_slices = [
+            (slice(o, o + nf), slice(o + nf, o + 2 * nf), slice(o + 2 * nf, o + block))
+            for o in offsets
+        ]
+        c, fp = controller, foundation
+        self.arms = tuple(
+            _impedance.ImpedanceArm(
+                d=d, offset=int(o), normal=n.tolist(), alpha=c.alpha, M_c=c.M_c, R_c=c.R_c,
+                K_c=c.K_c, mu=c.mu, beta=c.beta, M_f=fp.M_f, I_f=fp.I_f, K_f=fp.K_f,
+                R_f=fp.R_f,
             )
-            off += 2 * nf + d
-        # Unknowns y = [v_dot (nv), q_f_ddot of every arm (nf each), nu of every arm (d each)]
-        # with nu = -mu u, the task force's opposite, so that the robot's rows take J_theta^T
-        # as it is; the equations are in the same order: robot, foundations, efforts.
-        self.ny = nv + na * (nf + d)
-        self._yu = nv + na * nf  # where the efforts start
-        self._y_slices = [
-            (slice(nv + k * nf, nv + (k + 1) * nf), slice(self._yu + k * d, self._yu + (k + 1) * d))
-            for k in range(na)
-        ]
-        # A_m = J diag(scale): alpha weighs the base columns of the measured velocity (Eq 1).
-        self._scale = np.ones(nv)
-        self._scale[: self.nb] = controller.alpha
-        self._planar = robot.root == "planar"
-        self._tip_jacobians = [  # J of every tip, then J_dot of every tip (LOCAL_WORLD_ALIGNED)
-            partial(get, self.model, self.data, f, _LWA)
-            for get in (pin.getFrameJacobian, pin.getFrameJacobianTimeVariation)
-            for f in robot.tip_frames
-        ]
-        self._full_M = _fills_full_mass_matrix(self.model)
-        # What _update() leaves: J and J_dot of the tips (n_arms d, nv), the tips _pos and their
-        # velocities _vel (flat lists, as the simulator's contacts read them), and the system
-        # A y = b that _evaluate() solved last.
-        self._J = self._J_dot = np.zeros((na * d, nv))
-        self._pos: list = []
-        self._vel: list = []
-        self._A = np.zeros((self.ny, self.ny))
-        self._x = None
+            for o, n in zip(offsets, unit, strict=True)
+        )  # fmt: skip
+        self.pinocchio = p = dy.RobotPass(robot)
+        self.kernel = _impedance.LoopKernel(
+            nv=nv, nb=self.nb, planar=robot.root == "planar", M=p.M, nle=p.nle, base=p.base,
+            tips=p.tips, arms=self.arms,
+        )  # fmt: skip
+        self._x = self._jacobians = None
+
+    @property
+    def normals(self) -> list[np.ndarray]:
+        """The grasp normals ``n`` of the arms, world frame."""
+        return [np.array(arm.normal) for arm in self.arms]
 
     # ------------------------------------------------------------------ helpers
     def initial_state(self, q: np.ndarray, v: np.ndarray | None = None) -> np.ndarray:
@@ -307,84 +341,19 @@ class ClosedLoop:
         return x
 
     def configuration(self, x: np.ndarray) -> np.ndarray:
-        """Pinocchio ``q`` from a closed-loop state."""
-        return dy.configuration(self.robot, x[: self.nv])
+        """Pinocchio ``q`` (..., nq) from closed-loop states (..., size)."""
+        return dy.configuration(self.robot, np.asarray(x)[..., : self.nv])
 
     def kinematics(self, x: np.ndarray):
-        """Run Pinocchio at the state ``x`` (closed-loop block first); return tip positions and velocities, (n_arms, d) each.
+        """Run Pinocchio at the state ``x``; return tip positions and velocities, (n_arms, d) each.
 
-        Leaves in ``self.data`` what :meth:`derivative` needs (mass matrix,
-        nonlinear effects, tip Jacobians and their time variation), so a
-        caller computes its contact forces from the tips, then calls
-        :meth:`derivative`.
+        Leaves what :meth:`derivative` needs at ``x`` (mass matrix, nonlinear
+        effects, tip Jacobians and their time variation).
         """
-        self._update(x)
-        shape = (self.n_arms, self.d)
-        return np.reshape(self._pos, shape), np.reshape(self._vel, shape)
-
-    def _update(self, x: np.ndarray) -> None:
-        """:meth:`kinematics` into ``_J``, ``_J_dot``, ``_pos`` and ``_vel``."""
-        model, data, nv, d = self.model, self.data, self.nv, self.d
-        v = x[nv : 2 * nv]
-        # One pass for M, h, the joint Jacobians and their time variation (and more).
-        pin.computeAllTerms(model, data, self.configuration(x), v)
-        pin.updateFramePlacements(model, data)
-        jacobians = [tip_jacobian()[:d] for tip_jacobian in self._tip_jacobians]
-        n = self.n_arms
-        self._J, self._J_dot = np.vstack(jacobians[:n]), np.vstack(jacobians[n:])
-        self._pos = self._tips_from_data()
-        self._vel = (self._J @ v).tolist()
-        self._x = x
-
-    def _update_tips(self, x: np.ndarray) -> None:
-        """Only the tips ``_pos`` and ``_vel``: the cheap kinematics that contacts need."""
-        model, data, d = self.model, self.data, self.d
-        pin.forwardKinematics(model, data, self.configuration(x), x[self.nv : 2 * self.nv])
-        pin.updateFramePlacements(model, data)
-        self._pos = self._tips_from_data()
-        self._vel = [
-            c
-            for f in self.robot.tip_frames
-            for c in pin.getFrameVelocity(model, data, f, _LWA).linear[:d].tolist()
-        ]
-        self._x = None  # _J and _J_dot are not at x
-
-    def _tips_from_data(self) -> list:
-        """The tip positions as a flat list, from ``data.oMf``."""
-        oMf, d = self.data.oMf, self.d
-        return [c for f in self.robot.tip_frames for c in oMf[f].translation[:d].tolist()]
-
-    def _mass_matrix(self) -> np.ndarray:
-        """M from ``data``, whole (Pinocchio's algorithms write its upper triangle only)."""
-        M = self.data.M
-        return M.copy() if self._full_M else np.triu(M) + np.triu(M, 1).T
-
-    def _foundation_jacobian(self, k: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Arm ``k``'s foundation Jacobian ``J_f`` (d, nf) and its drift ``J_f_dot q_f_dot`` (d,).
-
-        ``v_tf = J_f q_f_dot`` is the tip velocity the foundation's motion makes
-        with the arm locked (Eqs 12-13). In the plane ``J_f = [[1, 0, -rho_y],
-        [0, 1, rho_x]]`` with the lever ``rho`` from the base's centre of mass
-        to the tip, in the foundation's frame (turned by ``phi_f - phi``); the
-        lever turns with ``phi_f`` and with the joints' share ``w`` of the tip's
-        velocity, so ``J_f_dot q_f_dot = -phi_f_dot^2 rho + phi_f_dot (-w_y, w_x)``.
-        In one DOF ``J_f = 1`` and there is no drift.
-        """
-        if self.nf == 1:
-            return np.ones((1, 1)), np.zeros(1)
-        s_qf, s_qfd, _ = self.arm_slices[k]
-        rows = slice(self.d * k, self.d * (k + 1))
-        phi_f, phi_f_dot = x[s_qf][2], x[s_qfd][2]
-        turn = _rotation(phi_f - x[2])
-        base = self.data.oMi[1].translation[:2]
-        rho = turn @ (np.asarray(self._pos[rows]) - base)
         v = x[self.nv : 2 * self.nv]
-        w = turn @ (
-            self._J[rows, self.nb :] @ v[self.nb :]
-        )  # the joints' share of the tip velocity
-        J_f = np.array([[1.0, 0.0, -rho[1]], [0.0, 1.0, rho[0]]])
-        drift = -(phi_f_dot**2) * rho + phi_f_dot * np.array([-w[1], w[0]])
-        return J_f, drift
+        self._jacobians = self.pinocchio.dynamics(self.configuration(x), v)
+        self._x = x
+        return self.kernel.tip_state(x[: self.size], self._jacobians)
 
     # ------------------------------------------------------------------ the ODE
     def derivative(
@@ -397,13 +366,13 @@ class ClosedLoop:
         *,
         diagnostics: bool = False,
     ):
-        """Time derivative of the closed-loop state; call :meth:`kinematics` at ``x`` first.
+        """Time derivative of the closed-loop state.
 
         Parameters
         ----------
         x : numpy.ndarray
-            State whose first ``self.size`` entries are the closed-loop block
-            (a simulator passes its whole state vector).
+            State whose first ``self.size`` entries are the closed loop's (a
+            simulator may pass a longer one).
         v_ref, a_ref : numpy.ndarray
             Reference tip velocity (m/s) and its time derivative (m/s^2), (n_arms, d), world frame.
         gammas : sequence of float
@@ -417,97 +386,19 @@ class ClosedLoop:
         Returns
         -------
         numpy.ndarray or (numpy.ndarray, dict)
-            Derivative of the closed-loop block, (``self.size``,).
+            Derivative of the closed loop's state, (``self.size``,); the entries of
+            other blocks (with ``offsets``) are 0.
         """
         if x is not self._x:
-            self._update(x)
+            self.kinematics(x)
         shape = (self.n_arms, self.d)
-        forces = np.zeros(shape) if tip_forces is None else np.asarray(tip_forces, dtype=float)
-        dx, y, e = self._evaluate(
-            x,
-            np.asarray(v_ref, dtype=float).reshape(shape),
-            np.asarray(a_ref, dtype=float).reshape(shape),
-            [float(g) for g in gammas],
-            forces.reshape(shape),
+        forces = np.zeros(shape) if tip_forces is None else tip_forces
+        dx, u, e, tau = self.kernel.derivative(
+            x[: self.size], self._jacobians, v_ref, a_ref, gammas, forces, self.size
         )
         if not diagnostics:
             return dx
-        task_force = -y[self._yu :].reshape(shape)  # mu u = -nu
-        tau = np.zeros(self.nv)
-        tau[self.nb :] = self._J[:, self.nb :].T @ task_force.reshape(-1)
-        return dx, {
-            "u": task_force / self.controller.mu,
-            "e": e,
-            "tau": tau,
-            "task_force": task_force,
-        }
-
-    def _evaluate(self, x, v_ref, a_ref, gammas, forces):
-        """:meth:`derivative` on the state whose :meth:`_update` ran last (arrays (n_arms, d)).
-
-        Returns the derivative of the closed-loop block, the solution ``y`` of
-        the linear system and the velocity errors ``e`` (n_arms, d).
-
-        The unknowns ``y = [v_dot, q_f_ddot (each arm), nu = -mu u (each arm)]`` solve
-
-        - robot: ``M v_dot - sum_k J_theta,k^T mu u_k = -h + sum_k J_k^T f_k``;
-        - foundations: ``M_F q_f_ddot - beta J_f^T u = -K_F q_f - R_F q_f_dot``;
-        - efforts: ``u + M_c (A_m v_dot + (1-g) P J_f q_f_ddot)
-          = M_c (a_ref - A_m_dot v - (1-g) P J_f_dot q_f_dot) + R_c e + K_c z``,
-
-        with ``e = v_ref - A_m v - (1-g) P J_f q_f_dot`` and ``A_m = J diag(scale)``.
-        """
-        c, nv, nb, d = self.controller, self.nv, self.nb, self.d
-        v = x[nv : 2 * nv]
-        J = self._J
-        A_m, A_m_dot = J * self._scale, self._J_dot * self._scale
-        A = np.zeros((self.ny, self.ny))
-        b = np.zeros(self.ny)
-        # Robot rows: only the joints are actuated, by J_theta^T mu u = -J_theta^T nu.
-        A[:nv, :nv] = self._mass_matrix()
-        A[nb:nv, self._yu :] = J[:, nb:].T
-        b[:nv] = J.T @ forces.reshape(-1) - self.data.nle
-        e = np.empty((self.n_arms, d))
-        for k, ((s_qf, s_qfd, s_z), (yq, yu)) in enumerate(
-            zip(self.arm_slices, self._y_slices, strict=True)
-        ):
-            rows = slice(d * k, d * (k + 1))
-            J_f, drift = self._foundation_jacobian(k, x)
-            q_f, q_f_dot, z = x[s_qf], x[s_qfd], x[s_z]
-            gP = (1.0 - gammas[k]) * self.P[k]
-            e[k] = v_ref[k] - A_m[rows] @ v - gP @ (J_f @ q_f_dot)
-            # Foundation rows: M_F q_f_ddot + (beta / mu) J_f^T nu = -K_F q_f - R_F q_f_dot.
-            A[yq, yq] = np.diag(self.MF)
-            A[yq, yu] = (c.beta / c.mu) * J_f.T
-            b[yq] = -self.KF * q_f - self.RF * q_f_dot
-            # Effort rows: M_c A_m v_dot + M_c (1-g) P J_f q_f_ddot - nu / mu = ...
-            A[yu, :nv] = c.M_c * A_m[rows]
-            A[yu, yq] = c.M_c * gP @ J_f
-            A[yu, yu] = (-1.0 / c.mu) * np.eye(d)
-            b[yu] = c.M_c * (a_ref[k] - A_m_dot[rows] @ v - gP @ drift) + c.R_c * e[k] + c.K_c * z
-        self._A = A
-        try:
-            y = np.linalg.solve(A, b)
-        except np.linalg.LinAlgError as exc:
-            raise np.linalg.LinAlgError(f"singular closed-loop system ({exc})") from None
-        # The derivative: configuration rate, v_dot, then per arm q_f_dot, q_f_ddot, e.
-        if self._planar:
-            c_phi, s_phi = math.cos(x[2]), math.sin(x[2])
-            rate = [[c_phi * v[0] - s_phi * v[1], s_phi * v[0] + c_phi * v[1]], v[2:]]
-        else:
-            rate = [v]
-        parts = [*rate, y[:nv]]
-        for k, ((_, s_qfd, _), (yq, _)) in enumerate(
-            zip(self.arm_slices, self._y_slices, strict=True)
-        ):
-            parts += [x[s_qfd], y[yq], e[k]]
-        return np.concatenate(parts), y, e
-
-
-def _rotation(angle: float) -> np.ndarray:
-    """The planar rotation matrix (2, 2) by ``angle`` rad."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s], [s, c]])
+        return dx, {"u": u, "e": e, "tau": tau, "task_force": self.controller.mu * u}
 
 
 def load_one_dof_robot() -> dy.Robot:

@@ -1,14 +1,19 @@
 """PNG figures of a run: the paper's Figs 8-15 and what a reader also needs to trust them.
 
-:func:`plot_all` writes one PNG per figure. Titles carry the paper's figure
-number where the figure reproduces one; axes carry units. Uses matplotlib's
-object API on its own figures (no pyplot state), with the Agg canvas, so it
-runs headless.
+:func:`plot_all` writes one PNG per figure (:func:`figures` names them). Per
+arm: its tip path and its tip's x and y against time, numbered as the paper's
+Figs 8-13 where the scenario says which of the paper's figures each arm
+reproduces (``[robot] figures``); then the base rotation (Fig 14), the gripping
+forces (Fig 15) and the figures the paper does not show. Titles carry the
+paper's figure number where the figure reproduces one; axes carry units. Uses
+matplotlib's object API on its own figures (no pyplot state), with the Agg
+canvas, so it runs headless.
 """
 
 from __future__ import annotations
 
 import io
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -17,10 +22,13 @@ from matplotlib.figure import Figure
 
 from .io import atomic_write_bytes
 
-__all__ = ["FIGURES", "plot_all"]
+__all__ = ["FIGURES", "figures", "plot_all"]
 
-_ARMS = {"right": 0, "left": 1}
-_COLOURS = {"right": "tab:blue", "left": "tab:red"}
+_COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
+
+
+def _colour(k: int) -> str:
+    return _COLOURS[k % len(_COLOURS)]
 
 
 def _figure():
@@ -39,32 +47,35 @@ def _t0_line(ax, result):
     ax.axvline(result.scenario.trajectory.t0, color="0.6", ls=":", lw=1, label="t0 (grasp → dock)")
 
 
-def _tip_path(result, arm: str, fig_no: int):
-    k = _ARMS[arm]
+def _title(fig_no: int | None, text: str) -> str:
+    return f"Fig {fig_no}: {text}" if fig_no else text[0].upper() + text[1:]
+
+
+def _tip_path(result, k: int, fig_no: int | None):
     fig, ax = _figure()
     ax.plot(result.tip_ref[:, k, 0], result.tip_ref[:, k, 1], "k--", lw=1.2, label="reference")
-    ax.plot(result.tip[:, k, 0], result.tip[:, k, 1], color=_COLOURS[arm], lw=1.8, label="actual")
-    ax.plot(*result.tip[0, k], "o", color=_COLOURS[arm], ms=5, label="start")
+    ax.plot(result.tip[:, k, 0], result.tip[:, k, 1], color=_colour(k), lw=1.8, label="actual")
+    ax.plot(*result.tip[0, k], "o", color=_colour(k), ms=5, label="start")
     ax.set(
         xlabel="X tip (m)",
         ylabel="Y tip (m)",
-        title=f"Fig {fig_no}: reference and actual tip displacement, {arm} arm",
+        title=_title(fig_no, f"reference and actual tip displacement, {result.tips[k]}"),
     )
     ax.grid(alpha=0.3)
     ax.legend()
     return fig
 
 
-def _tip_coordinate(result, arm: str, axis: int, fig_no: int):
-    k, name = _ARMS[arm], "XY"[axis]
+def _tip_coordinate(result, k: int, axis: int, fig_no: int | None):
+    name = "XY"[axis]
     fig, ax = _figure()
     ax.plot(result.t, result.tip_ref[:, k, axis], "k--", lw=1.2, label="reference")
-    ax.plot(result.t, result.tip[:, k, axis], color=_COLOURS[arm], lw=1.8, label="actual")
+    ax.plot(result.t, result.tip[:, k, axis], color=_colour(k), lw=1.8, label="actual")
     _t0_line(ax, result)
     ax.set(
         xlabel="time (s)",
         ylabel=f"{name} tip (m)",
-        title=f"Fig {fig_no}: tip {name} displacement of {arm} arm versus time",
+        title=_title(fig_no, f"tip {name} displacement of {result.tips[k]} versus time"),
     )
     ax.grid(alpha=0.3)
     ax.legend()
@@ -93,14 +104,8 @@ def _event_marks(ax, result, kinds, style):
 
 def _forces(result):
     fig, ax = _figure()
-    for arm, k in _ARMS.items():
-        ax.plot(
-            result.t,
-            result.force[:, k],
-            color=_COLOURS[arm],
-            lw=1.8,
-            label=f"{arm} gripper ({result.tips[k]})",
-        )
+    for k, tip in enumerate(result.tips):
+        ax.plot(result.t, result.force[:, k], color=_colour(k), lw=1.8, label=f"gripper, {tip}")
     ax.axhline(result.F_lim, color="k", ls="--", lw=1, label=f"F_lim = {result.F_lim:g} N")
     crush = result.scenario.contact.crush_limit
     ax.axhline(crush, color="tab:purple", ls="-.", lw=1, label=f"crush limit = {crush:g} N")
@@ -130,10 +135,8 @@ def _forces(result):
 
 def _gamma(result):
     fig, ax = _figure()
-    for arm, k in _ARMS.items():
-        ax.plot(
-            result.t, result.gamma[:, k], color=_COLOURS[arm], lw=1.8, label=f"gamma, {arm} arm"
-        )
+    for k, tip in enumerate(result.tips):
+        ax.plot(result.t, result.gamma[:, k], color=_colour(k), lw=1.8, label=f"gamma, {tip}")
     _t0_line(ax, result)
     _event_marks(ax, result, {"force_control_on"}, {"color": "tab:green", "lw": 0.6, "alpha": 0.6})
     ax.set(
@@ -171,15 +174,11 @@ def _object_path(result):
     fig, ax = _figure()
     ax.plot(result.obj[:, 0], result.obj[:, 1], color="tab:green", lw=1.8, label="object centre")
     ax.plot(result.base[:, 0], result.base[:, 1], color="0.3", lw=1.5, label="base centre of mass")
-    for arm, k in _ARMS.items():
+    for k, tip in enumerate(result.tips):
         ax.plot(
-            result.tip[:, k, 0],
-            result.tip[:, k, 1],
-            color=_COLOURS[arm],
-            lw=0.8,
-            alpha=0.6,
-            label=f"{arm} tip",
-        )
+            result.tip[:, k, 0], result.tip[:, k, 1], color=_colour(k), lw=0.8, alpha=0.6,
+            label=tip,
+        )  # fmt: skip
     ax.set(xlabel="X (m)", ylabel="Y (m)", title="Object, base and tip paths")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
@@ -190,8 +189,8 @@ def _object_path(result):
 def _friction(result):
     fig, ax = _figure()
     ratio = result.friction_ratio
-    for arm, k in _ARMS.items():
-        ax.plot(result.t, ratio[:, k], color=_COLOURS[arm], lw=1.5, label=f"{arm} contact")
+    for k, tip in enumerate(result.tips):
+        ax.plot(result.t, ratio[:, k], color=_colour(k), lw=1.5, label=f"contact, {tip}")
     _t0_line(ax, result)
     ax.set(
         xlabel="time (s)",
@@ -204,14 +203,8 @@ def _friction(result):
     return fig
 
 
-#: File name -> figure maker. The paper's figures first.
+#: The figures of the whole run, by file name (the per-arm ones are :func:`figures`'s).
 FIGURES = {
-    "fig08_left_tip_path.png": lambda r: _tip_path(r, "left", 8),
-    "fig09_right_tip_path.png": lambda r: _tip_path(r, "right", 9),
-    "fig10_left_tip_x.png": lambda r: _tip_coordinate(r, "left", 0, 10),
-    "fig11_right_tip_x.png": lambda r: _tip_coordinate(r, "right", 0, 11),
-    "fig12_left_tip_y.png": lambda r: _tip_coordinate(r, "left", 1, 12),
-    "fig13_right_tip_y.png": lambda r: _tip_coordinate(r, "right", 1, 13),
     "fig14_base_rotation.png": _base_rotation,
     "fig15_gripper_force.png": _forces,
     "gamma.png": _gamma,
@@ -221,9 +214,32 @@ FIGURES = {
 }
 
 
+def figures(result) -> dict[str, Callable]:
+    """Every figure of ``result``, file name -> maker: per arm its tip path, x and y, then :data:`FIGURES`.
+
+    An arm that reproduces the paper's Fig ``n`` (``result.scenario.robot.figures``)
+    has ``fig<n>_<tip>_path.png``, ``fig<n+2>_<tip>_x.png`` and ``fig<n+4>_<tip>_y.png``
+    (the paper's Figs 8-13 for its two arms), in the paper's order; another arm
+    ``<tip>_path.png``, ``<tip>_x.png`` and ``<tip>_y.png``.
+    """
+    numbers = result.scenario.robot.figures or (None,) * len(result.tips)
+    makers = {}
+    for shift, what in ((0, "path"), (2, "x"), (4, "y")):
+        for k in range(len(result.tips)):
+            n = numbers[k] and numbers[k] + shift
+            name = (
+                f"fig{n:02d}_{result.tips[k]}_{what}.png" if n else f"{result.tips[k]}_{what}.png"
+            )
+            if what == "path":
+                makers[name] = lambda r, k=k, n=n: _tip_path(r, k, n)
+            else:
+                makers[name] = lambda r, k=k, n=n, a=shift // 2 - 1: _tip_coordinate(r, k, a, n)
+    return dict(sorted(makers.items())) | FIGURES
+
+
 def plot_all(result, directory: str | Path) -> list[Path]:
-    """Write every figure of :data:`FIGURES` for ``result`` into ``directory``; return the paths."""
+    """Write every figure of :func:`figures` for ``result`` into ``directory``; return the paths."""
     directory = Path(directory)
     if result.t.size < 2:
         return []
-    return [_save(make(result), directory / name) for name, make in FIGURES.items()]
+    return [_save(make(result), directory / name) for name, make in figures(result).items()]

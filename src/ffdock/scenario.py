@@ -5,19 +5,27 @@ and speeds (Eqs 16-19) and the integrator's settings. It is read with
 :func:`load_scenario` from a TOML file (stdlib ``tomllib``) whose tables mirror
 the dataclasses::
 
-    [robot]       urdf, tips
+    [robot]       urdf, tips, labels
     [initial]     base_x, base_y, base_phi_deg, joints_deg = {name = angle}
     [controller]  K_c, R_c, M_c, mu, beta, alpha         (ffdock.impedance)
     [foundation]  M_f, I_f, K_f, R_f                     (ffdock.impedance)
-    [adaptive]    F_lim, K_ini, K_GP, K_GI, K_tau, R_tau (ffdock.impedance)
+    [force_limit] law, then that law's parameters        (ffdock.impedance)
     [object]      mass, inertia                          (ffdock.grasp)
-    [contact]     K_g, R_g, K_p, R_p, crush_limit        (ffdock.grasp)
+    [contact]     law, then that law's parameters        (ffdock.grasp)
     [trajectory]  t0, t_end, A, R
     [solver]      method, rtol, atol, sample_dt, max_events, max_nfev
 
-Every key is optional (the default is the ``paper`` scenario's value); an
-unknown key, a wrong type or an out-of-range value raises
-:class:`~ffdock.errors.ScenarioError` naming the file and key and what is accepted.
+A law is chosen by name, ``law = "..."`` (:data:`ffdock.grasp.CONTACT_LAWS`,
+:data:`ffdock.impedance.FORCE_LIMIT_LAWS`), with its own parameters beside it; the
+paper's laws are named ``"paper"`` and are the defaults. ``[adaptive]`` is the
+paper's force-limit law's table under its earlier name (Eqs 14-15: F_lim, K_ini,
+K_GP, K_GI, K_tau, R_tau), read as ``[force_limit]`` with ``law = "paper"``.
+
+Every key is optional (the default is the ``paper`` scenario's value: Tables I
+and II, and for the robot, its arms and Table I's joint angles the shipped
+``scenarios/paper.toml``); an unknown key, a wrong type or an out-of-range value
+raises :class:`~ffdock.errors.ScenarioError` naming the file and key and what is
+accepted.
 """
 
 from __future__ import annotations
@@ -30,13 +38,19 @@ import tomllib
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
-from types import MappingProxyType
 
 from .dynamics import data_path
 from .errors import InputError, ScenarioError, check_number, show
-from .grasp import ContactParams, ObjectParams
-from .impedance import AdaptiveGainParams, ControllerParams, FoundationParams
+from .grasp import CONTACT_LAWS, ContactParams, ObjectParams, PadParams
+from .impedance import (
+    FORCE_LIMIT_LAWS,
+    AdaptiveGainParams,
+    ControllerParams,
+    ForceLimitParams,
+    FoundationParams,
+)
 
 __all__ = [
     "BUILTIN",
@@ -55,26 +69,73 @@ __all__ = [
 #: Scenarios shipped with ffdock, by name.
 BUILTIN = ("paper", "stiff_gripper")
 
-_TABLE_I = MappingProxyType(
-    {"right_shoulder": 30.0, "right_elbow": 35.0, "left_shoulder": 30.0, "left_elbow": 35.0}
-)
+
+@cache
+def _paper_table(section: str) -> dict:
+    """A table of the shipped ``scenarios/paper.toml``: the paper's robot, arms and Table I."""
+    with open(data_path("scenarios", "paper.toml"), "rb") as fh:
+        return tomllib.load(fh)[section]
+
+
+def _names(where: str, value: object, *, empty: bool) -> tuple[str, ...]:
+    names = tuple(value) if isinstance(value, list | tuple) else None
+    if (
+        names is None
+        or not all(isinstance(n, str) and n for n in names)
+        or len(set(names)) != len(names)
+        or (not names and not empty)
+    ):
+        raise InputError(
+            where, f"got {show(value)}", "expected a list of distinct, non-empty names"
+        )
+    return names
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class RobotSpec:
-    """Which robot to load."""
+    """Which robot to load, and its arms.
+
+    The arms are the robot's tip frames, in the order given; each arm presses
+    one face of the object (the face facing its tip at t = 0).
+    """
 
     urdf: str = ""
     """URDF path; empty for the paper's robot shipped with ffdock. Relative paths are
     relative to the scenario file."""
-    tips: tuple[str, str] = ("right_tip", "left_tip")
-    """Tip frames of the arm pressing the object's +x face and of the one pressing its -x face."""
+    tips: tuple[str, ...] = ()
+    """Tip frames of the arms, in arm order; empty: the URDF tree's leaves, in file order."""
+    labels: tuple[str, ...] = ()
+    """Short names of the arms in column names (``F_<label>``), one per tip; empty: the tip names."""
+    figures: tuple[int, ...] = ()
+    """For a robot whose arms the paper shows: the number of the paper's figure of each arm's
+    tip path (Figs 8-9; its x and y against time are the figures 2 and 4 after it). Empty:
+    the figures are not numbered."""
 
     def __post_init__(self):
-        if len(self.tips) != 2 or len(set(self.tips)) != 2:
+        object.__setattr__(self, "tips", _names("robot.tips", self.tips, empty=True))
+        object.__setattr__(self, "labels", _names("robot.labels", self.labels, empty=True))
+        if self.labels and len(self.labels) != (len(self.tips) or len(self.labels)):
             raise InputError(
-                "robot.tips", f"got {show(list(self.tips))}", "expected two distinct frame names"
+                "robot.labels",
+                f"got {len(self.labels)} for {len(self.tips)} tips",
+                "expected one label per tip",
             )
+        if self.labels and not self.tips:
+            raise InputError("robot.labels", "given without tips", "expected robot.tips too")
+        figures = tuple(self.figures) if isinstance(self.figures, list | tuple) else None
+        if figures is None or not all(
+            isinstance(f, int) and not isinstance(f, bool) and 1 <= f <= 99 for f in figures
+        ):
+            raise InputError(
+                "robot.figures", f"got {show(self.figures)}", "expected integers in [1, 99]"
+            )
+        if figures and len(figures) != len(self.tips):
+            raise InputError(
+                "robot.figures",
+                f"got {len(figures)} for {len(self.tips)} tips",
+                "expected one figure number per tip, or none",
+            )
+        object.__setattr__(self, "figures", figures)
         if self.urdf:
             # Existence is checked when the robot is loaded; refuse here what no file
             # system accepts as a path, so that loading fails with a message too.
@@ -98,8 +159,11 @@ class InitialConfig:
     """Base centre of mass Y_CM, m."""
     base_phi_deg: float = 0.0
     """Robot base angle phi, degrees (Table I, "Robot base angle")."""
-    joints_deg: Mapping[str, float] = field(default_factory=lambda: dict(_TABLE_I))
-    """Joint angles by URDF joint name, degrees (Table I, theta_1..theta_4)."""
+    joints_deg: Mapping[str, float] = field(
+        default_factory=lambda: dict(_paper_table("initial")["joints_deg"])
+    )
+    """Joint angles by URDF joint name, degrees (default: Table I, theta_1..theta_4, as
+    ``scenarios/paper.toml`` gives them)."""
 
     def __post_init__(self):
         check_number("initial.base_x", self.base_x)
@@ -187,18 +251,35 @@ class Scenario:
 
     name: str = "paper"
     """Label for outputs."""
-    robot: RobotSpec = field(default_factory=RobotSpec)
+    robot: RobotSpec = field(default_factory=lambda: RobotSpec(**_paper_table("robot")))
+    """The robot and its arms (default: the paper's, as ``scenarios/paper.toml`` gives them)."""
     initial: InitialConfig = field(default_factory=InitialConfig)
     controller: ControllerParams = field(default_factory=ControllerParams)
     foundation: FoundationParams = field(default_factory=FoundationParams)
-    adaptive: AdaptiveGainParams = field(default_factory=AdaptiveGainParams)
+    force_limit: ForceLimitParams = field(default_factory=AdaptiveGainParams)
+    """The force-limit law of every arm and its parameters (default: the paper's, Eqs 14-15)."""
     object: ObjectParams = field(default_factory=ObjectParams)
-    contact: ContactParams = field(default_factory=ContactParams)
+    contact: PadParams = field(default_factory=ContactParams)
+    """The contact law of every arm and its parameters (default: the paper's gripper and pad)."""
     trajectory: Trajectory = field(default_factory=Trajectory)
     solver: SolverSettings = field(default_factory=SolverSettings)
 
+    def __post_init__(self):
+        for name, laws in _LAWS.items():
+            if type(getattr(self, name)) not in laws.values():
+                raise InputError(
+                    name,
+                    f"got {type(getattr(self, name)).__name__}",
+                    f"expected the parameters of one of the laws {list(laws)}",
+                )
 
+
+#: Sections whose parameters belong to a law chosen by its ``law`` key.
+_LAWS = {"contact": CONTACT_LAWS, "force_limit": FORCE_LIMIT_LAWS}
+#: The paper's force-limit law's table under its earlier name.
+_ALIAS = ("adaptive", "force_limit", AdaptiveGainParams.law)
 _SECTIONS = {f.name: f for f in dataclasses.fields(Scenario) if f.name != "name"}
+_SECTION_NAMES = [*_SECTIONS, _ALIAS[0]]
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
 _DOTTED_KEY = re.compile(r"[A-Za-z0-9_.=-]+")
 
@@ -251,8 +332,12 @@ def _expect_type(where: str, value: object, hint: object) -> object:
             )
         return value
     if origin is tuple:
-        if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
-            raise ScenarioError(where, f"got {show(value)}", "expected a list of strings")
+        item = typing.get_args(hint)[0]
+        if not isinstance(value, list | tuple) or not all(
+            isinstance(v, item) and not isinstance(v, bool) for v in value
+        ):
+            kind = "strings" if item is str else "integers"
+            raise ScenarioError(where, f"got {show(value)}", f"expected a list of {kind}")
         return tuple(value)
     if origin is Mapping or hint is Mapping:
         if not isinstance(value, Mapping):
@@ -282,41 +367,89 @@ def scenario_from_dict(
     """
     if not isinstance(doc, Mapping):
         raise ScenarioError(where, f"got {type(doc).__name__}", "expected a table")
+    alias, target, alias_law = _ALIAS
+    if alias in doc and target in doc:  # both tables of the paper's law: one, merged
+        doc = _merge_alias(doc, where)
     kwargs: dict[str, object] = {}
     for key, value in doc.items():
         if key == "name":
             kwargs["name"] = _expect_type(f"{where}: name", value, str)
             continue
-        if key not in _SECTIONS:
+        if key not in _SECTIONS and key != alias:
             raise ScenarioError(
                 f"{where}: {_key(key)}",
                 "unknown key",
-                f"expected one of {['name', *_SECTIONS]}",
+                f"expected one of {['name', *_SECTION_NAMES]}",
             )
-        cls = _SECTIONS[key].default_factory().__class__
         if not isinstance(value, Mapping):
             raise ScenarioError(f"{where}: {key}", f"got {show(value)}", "expected a table")
+        value = dict(value)
+        section = target if key == alias else key
+        if section in _LAWS:
+            law = alias_law if key == alias else value.pop("law", _default_law(section))
+            cls = _law_class(f"{where}: {key}.law", section, law)
+        else:
+            cls = _SECTIONS[key].default_factory().__class__
         types = _section_types(cls)
         fields_in: dict[str, object] = {}
         for fname, fvalue in value.items():
             if fname not in types:
+                accepted = ["law", *types] if section in _LAWS and key != alias else list(types)
                 raise ScenarioError(
                     f"{where}: {key}.{_key(fname)}",
-                    "unknown key",
-                    f"expected one of {list(types)}",
+                    "unknown key" + (f" for law {cls.law!r}" if section in _LAWS else ""),
+                    f"expected one of {accepted}",
                 )
             fields_in[fname] = _expect_type(f"{where}: {key}.{fname}", fvalue, types[fname])
         if key == "robot" and fields_in.get("urdf") and base_dir is not None:
             path = Path(str(fields_in["urdf"]))
             fields_in["urdf"] = str(path if path.is_absolute() else base_dir / path)
-        if key == "adaptive":
-            _check_force_limit(f"{where}: adaptive.F_lim", fields_in.get("F_lim"))
+        if section == "force_limit":
+            _check_force_limit(f"{where}: {key}.F_lim", fields_in.get("F_lim"))
         try:
-            kwargs[key] = cls(**fields_in)
+            kwargs[section] = cls(**fields_in)
         except InputError as exc:
             field_name = exc.where.split(".", 1)[1] if "." in exc.where else exc.where
             raise ScenarioError(f"{where}: {key}.{field_name}", exc.wrong, exc.accepted) from None
     return Scenario(**kwargs)
+
+
+def _default_law(section: str) -> str:
+    """The law of a section's default (``"paper"``)."""
+    return type(_SECTIONS[section].default_factory()).law
+
+
+def _law_class(where: str, section: str, name: object) -> type:
+    """The parameters' class of the law ``name`` of ``section``, or a one-line error listing the laws."""
+    laws = _LAWS[section]
+    if not isinstance(name, str) or name not in laws:
+        raise ScenarioError(where, f"got {show(name)}", f"expected one of {list(laws)}")
+    return laws[name]
+
+
+def _merge_alias(doc: Mapping[str, object], where: str) -> dict:
+    """``doc`` with its ``[adaptive]`` table moved into ``[force_limit]`` (the paper's law)."""
+    alias, target, alias_law = _ALIAS
+    doc = dict(doc)
+    old, new = doc.pop(alias), doc[target]
+    if not isinstance(old, Mapping) or not isinstance(new, Mapping):
+        raise ScenarioError(f"{where}: {alias}", f"got {show(old)}", "expected a table")
+    law = new.get("law", _default_law(target))
+    if law != alias_law:
+        raise ScenarioError(
+            f"{where}: {alias}",
+            f"is the {alias_law!r} law's table, but {target}.law = {show(law)}",
+            f"expected [{alias}] only with {target}.law = {alias_law!r}",
+        )
+    twice = sorted(set(old) & set(new))
+    if twice:
+        raise ScenarioError(
+            f"{where}: {alias}.{_key(twice[0])}",
+            f"is also given as {target}.{_key(twice[0])}",
+            "expected each parameter once",
+        )
+    doc[target] = {**new, **old}
+    return doc
 
 
 def _check_force_limit(where: str, value: object) -> None:
@@ -340,7 +473,7 @@ def _resolve(path_or_name: str | Path) -> Path:
 def load_scenario(
     path_or_name: str | Path = "paper", overrides: Mapping[str, object] | None = None
 ) -> Scenario:
-    """Read a scenario file (or a built-in one by name: ``paper``, ``stiff_gripper``).
+    """Read a scenario file (or a built-in one by name, :data:`BUILTIN`).
 
     Parameters
     ----------
@@ -383,8 +516,18 @@ def load_scenario(
 def apply_overrides(
     doc: Mapping[str, object], overrides: Mapping[str, object], *, where: str = "--set"
 ) -> dict:
-    """Return a copy of ``doc`` with ``{"section.key": value}`` entries set (validated later)."""
+    """Return a copy of ``doc`` with ``{"section.key": value}`` entries set (validated later).
+
+    Two rules keep the law tables consistent. Setting ``<section>.law`` to another
+    law than the document's drops the document's parameters of that section (they
+    are the other law's); the override's own parameters of the section still
+    apply, whatever their order. The paper's force-limit law has two table names,
+    ``[force_limit]`` and ``[adaptive]``: an override of either goes to the one
+    the document has.
+    """
     out = {k: dict(v) if isinstance(v, Mapping) else v for k, v in doc.items()}
+    alias, target, _ = _ALIAS
+    items = []
     for dotted, value in overrides.items():
         if not isinstance(dotted, str):
             raise ScenarioError(
@@ -397,13 +540,28 @@ def apply_overrides(
                 "is not a section.key name",
                 "expected e.g. object.mass=50",
             )
-        section = parts[0]
-        if section not in _SECTIONS:
+        if parts[0] not in _SECTION_NAMES:
             raise ScenarioError(
                 f"--set {_dotted(dotted)}",
-                f"unknown section {section!r}",
-                f"expected one of {list(_SECTIONS)}",
+                f"unknown section {parts[0]!r}",
+                f"expected one of {_SECTION_NAMES}",
             )
+        items.append((dotted, parts, value))
+    # A change of law first, so that it cannot drop a parameter set beside it.
+    items.sort(key=lambda item: item[1][1:] != ["law"])
+    for dotted, parts, value in items:
+        section = parts[0]
+        if section == alias and target in out:
+            section = target
+        elif section == target and alias in out and target not in out and parts[1:] != ["law"]:
+            section = alias
+        if section in _LAWS and parts[1:] == ["law"]:
+            table = out.get(section)
+            current = table.get("law", _default_law(section)) if isinstance(table, dict) else None
+            if value != current:
+                out[section] = {}
+                if section == target:
+                    out.pop(alias, None)
         table = out.setdefault(section, {})
         if not isinstance(table, dict):
             raise ScenarioError(f"{where}: {section}", "is not a table", "expected a table")
@@ -440,7 +598,8 @@ def scenario_to_dict(scenario: Scenario) -> dict:
 
     def plain(obj):
         if dataclasses.is_dataclass(obj):
-            return {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+            law = {"law": obj.law} if getattr(obj, "law", "") else {}
+            return law | {f.name: plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
         if isinstance(obj, Mapping):
             return {k: plain(v) for k, v in obj.items()}
         if isinstance(obj, tuple):

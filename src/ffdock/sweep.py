@@ -2,7 +2,7 @@
 
 :func:`sweep` runs :func:`ffdock.simulate.simulate` once for every combination of
 the values given per ``section.key``, each in a worker process, and collects one
-row of summary figures per run (:data:`COLUMNS`). A run that fails is a row with
+row of summary figures per run (:func:`columns`). A run that fails is a row with
 its status and reason, not the end of the sweep.
 
 Where the runs go
@@ -24,8 +24,8 @@ paper's) at the same path.
 
 Columns of ``sweep.csv``
 ------------------------
-``index`` and one column per varied key, then (``_R``: ``tips[0]``, the right
-arm; ``_L``: ``tips[1]``, the left arm; SI units):
+``index`` and one column per varied key, then (``_<label>``: one column per arm,
+labelled as the scenario's ``robot.labels``, R and L for the paper's; SI units):
 
 ==================================  ==============================================
 ``status``, ``reason``, ``t_fail``  ``ok``, ``failed`` (a SimulationError at
@@ -86,7 +86,7 @@ from .io import atomic_write_bytes, atomic_write_text
 
 __all__ = [
     "BAND",
-    "COLUMNS",
+    "columns",
     "SweepResult",
     "parse_vary",
     "plot_force_band",
@@ -97,45 +97,24 @@ __all__ = [
 #: The docking issue's band for both normal forces during docking, N.
 BAND = (36.0, 45.0)
 
-#: Arm suffixes in column names: tips[0] (right arm, +x face), tips[1] (left arm).
-ARMS = ("R", "L")
 
-#: Columns of ``sweep.csv`` after ``index`` and the varied keys, in order. SI units.
-COLUMNS = (
-    "status",
-    "reason",
-    "t_fail",
-    "in_band",
-    "why_not",
-    "first_time_at_F_lim_R",
-    "first_time_at_F_lim_L",
-    "dock_F_min_R",
-    "dock_F_max_R",
-    "dock_F_mean_R",
-    "dock_F_min_L",
-    "dock_F_max_L",
-    "dock_F_mean_L",
-    "max_err_grasp_R",
-    "max_err_grasp_L",
-    "max_err_dock_R",
-    "max_err_dock_L",
-    "base_rotation_deg",
-    "momentum_drift_linear_rel",
-    "momentum_drift_angular_rel",
-    "grasp_lost",
-    "t_grasp_lost",
-    "crushed",
-    "t_crush",
-    "force_control_on_R",
-    "force_control_on_L",
-    "notes",
-    "F_lim",
-    "t0",
-    "t_end",
-    "nfev",
-    "n_pieces",
-    "wall_time_s",
-)
+def columns(labels: Sequence[str]) -> tuple[str, ...]:
+    """Columns of ``sweep.csv`` after ``index`` and the varied keys, for arms with these labels."""
+
+    def per_arm(*names):
+        return tuple(f"{name}_{a}" for name in names for a in labels)
+
+    return (
+        "status", "reason", "t_fail", "in_band", "why_not",
+        *per_arm("first_time_at_F_lim"),
+        *(f"dock_F_{stat}_{a}" for a in labels for stat in ("min", "max", "mean")),
+        *per_arm("max_err_grasp", "max_err_dock"),
+        "base_rotation_deg", "momentum_drift_linear_rel", "momentum_drift_angular_rel",
+        "grasp_lost", "t_grasp_lost", "crushed", "t_crush",
+        *per_arm("force_control_on"),
+        "notes", "F_lim", "t0", "t_end", "nfev", "n_pieces", "wall_time_s",
+    )  # fmt: skip
+
 
 #: Row statuses: finished; stopped by a SimulationError (figures up to ``t_fail``);
 #: not run (bad input or a fault in the worker); not yet run; stopped by Ctrl-C.
@@ -227,12 +206,12 @@ def run_one(source: str | dict, overrides: Mapping[str, object]) -> dict:
 
 def _figures(result) -> dict:
     """Per-run figures from a (possibly partial) :class:`ffdock.simulate.Result`."""
-    import numpy as np
 
     s = result.summary()
     tips = result.tips
     out: dict[str, object] = {
         "tips": list(tips),
+        "labels": list(result.labels),
         "F_lim": result.F_lim,
         "t0": result.scenario.trajectory.t0,
         "t_end": s["t_end"],
@@ -246,18 +225,15 @@ def _figures(result) -> dict:
     out["momentum_drift_angular_rel"] = drift.get("angular_rel")
     dt = result.scenario.solver.sample_dt
     notes = []
-    for k, (arm, name) in enumerate(zip(ARMS, tips, strict=True)):
+    for arm, name in zip(result.labels, tips, strict=True):
         on = [e.t for e in result.events if e.kind == "force_control_on" and e.arm == name]
-        hit = np.nonzero(result.force[:, k] >= result.F_lim)[0]
-        t_hit = float(result.t[hit[0]]) if hit.size else None
-        t_on = on[0] if on else None
-        known = [t for t in (t_on, t_hit) if t is not None]
-        out[f"first_time_at_F_lim_{arm}"] = min(known) if known else None
+        t_on, first = (on[0] if on else None), s["first_time_at_F_lim"][name]
+        out[f"first_time_at_F_lim_{arm}"] = first
         out[f"force_control_on_{arm}"] = t_on
-        if t_hit is not None and (t_on is None or t_on > t_hit + 2 * dt):
+        if first is not None and (t_on is None or t_on > first + 2 * dt):
             late = "never" if t_on is None else f"only at {t_on:.4f} s"
             notes.append(
-                f"{name}: F >= F_lim from {t_hit:.4f} s but force control (Eq 14) on {late}"
+                f"{name}: F >= F_lim from {first:.4f} s but force control (Eq 14) on {late}"
             )
         band = s["docking_force"].get(name)
         for stat in ("min", "max", "mean"):
@@ -291,9 +267,8 @@ def judge(figures: Mapping[str, object], band: tuple[float, float] = BAND) -> tu
     elif status != "ok":
         why.append(f"run {status}: {figures.get('reason') or 'not run'}")
         return False, "; ".join(why)
-    tips = figures.get("tips") or ["right_tip", "left_tip"]
     t0, f_lim = figures.get("t0"), figures.get("F_lim")
-    for arm, name in zip(ARMS, tips, strict=True):
+    for arm, name in zip(figures["labels"], figures["tips"], strict=True):
         first = figures.get(f"first_time_at_F_lim_{arm}")
         if first is None:
             why.append(f"{name} never reached F_lim = {f_lim:g} N")
@@ -446,9 +421,9 @@ def _source(scenario) -> tuple[str | dict, str]:
     )
 
 
-def _validate(source, label: str, base: Mapping[str, object], combos: list[dict]) -> None:
-    """Load every run's scenario (and robot) in the caller, before any run starts."""
-    from .simulate import DockingSystem
+def _validate(source, label: str, base: Mapping[str, object], combos: list[dict]):
+    """Load every run's scenario (and robot) in the caller, before any run starts; the arms' labels."""
+    from .system import DockingSystem
 
     base_scenario = _load(source, base)
     robots = {}
@@ -472,13 +447,22 @@ def _validate(source, label: str, base: Mapping[str, object], combos: list[dict]
             ) from None
         robots.setdefault(repr((scenario.robot, scenario.initial)), scenario)
     robots.setdefault(repr((base_scenario.robot, base_scenario.initial)), base_scenario)
+    arms = set()
     for scenario in robots.values():
         try:
-            DockingSystem(scenario)  # the URDF, its tips and the joint names
+            system = DockingSystem(scenario)  # the URDF, its tips and the joint names
         except ModelError:
             raise
         except InputError as exc:
             raise ScenarioError(f"{label}: {exc.where}", exc.wrong, exc.accepted) from None
+        arms.add((system.robot.tips, tuple(system.labels)))
+    if len(arms) > 1:
+        raise ScenarioError(
+            f"{label}: robot",
+            f"the runs have different arms {sorted(arms)}",
+            "expected the same tips and labels in every run (one sweep.csv layout)",
+        )
+    return next(iter(arms))[1]
 
 
 # --------------------------------------------------------------------------- result
@@ -496,13 +480,15 @@ class SweepResult:
     """Values set for every run."""
     band: tuple[float, float]
     """The docking band, N."""
+    labels: tuple[str, ...]
+    """The arms' labels (``robot.labels``), which name their columns."""
     rows: list[dict] = field(default_factory=list)
-    """One dict per run: ``index``, the varied keys, then :data:`COLUMNS`."""
+    """One dict per run: ``index``, the varied keys, then :func:`columns`."""
 
     @property
     def columns(self) -> list[str]:
         """Column names of :attr:`rows` and of ``sweep.csv``."""
-        return ["index", *self.vary, *COLUMNS]
+        return ["index", *self.vary, *columns(self.labels)]
 
     @property
     def complete(self) -> bool:
@@ -586,9 +572,9 @@ def _plain(obj):
     return obj
 
 
-def _row(index: int, combo: Mapping[str, object], figures: Mapping, band) -> dict:
+def _row(index: int, combo: Mapping[str, object], figures: Mapping, band, labels) -> dict:
     row = {"index": index, **combo}
-    for col in COLUMNS:
+    for col in columns(labels):
         row[col] = figures.get(col)
     row["reason"] = figures.get("reason") or ""
     row["notes"] = figures.get("notes") or ""
@@ -624,19 +610,22 @@ def plot_force_band(result: SweepResult, key: str):
     log = numeric and all(v > 0 for v in values) and max(values) / min(values) >= 20
     if log and max(values) / min(values) > 1e30:
         numeric = log = False
+    # The arms' bars side by side around each value: arm k shifted by spread[k] in [-1, 1].
+    n_arms = len(result.labels)
+    spread = [1.0 - 2.0 * k / (n_arms - 1) if n_arms > 1 else 0.0 for k in range(n_arms)]
     if numeric:
         span = (max(values) - min(values)) or 1.0
 
         def place(v, k):
             if log:
-                return v * 1.04 ** (1 if k == 0 else -1)
-            return v + (0.008 if k == 0 else -0.008) * span
+                return v * 1.04 ** spread[k]
+            return v + 0.008 * spread[k] * span
 
     else:
         position = {_value_text(v): i for i, v in enumerate(values)}
 
         def place(v, k):
-            return position[_value_text(v)] + (0.08 if k == 0 else -0.08)
+            return position[_value_text(v)] + 0.08 * spread[k]
 
     lo, hi = result.band
     ax.axhspan(lo, hi, color="tab:green", alpha=0.12, label=f"band [{lo:g}, {hi:g}] N")
@@ -644,20 +633,22 @@ def plot_force_band(result: SweepResult, key: str):
     if len(f_lims) == 1:
         (f_lim,) = f_lims
         ax.axhline(f_lim, color="k", ls="--", lw=1, label=f"F_lim = {f_lim:g} N")
-    colours = ("tab:blue", "tab:red")
-    for k, arm in enumerate(ARMS):
+    colours = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
+    for k, arm in enumerate(result.labels):
         rows = [r for r in result.rows if r[f"dock_F_min_{arm}"] is not None]
         xs = [place(r[key], k) for r in rows]
         ax.vlines(
             xs,
             [r[f"dock_F_min_{arm}"] for r in rows],
             [r[f"dock_F_max_{arm}"] for r in rows],
-            color=colours[k],
+            color=colours[k % len(colours)],
             lw=3,
             alpha=0.8,
-            label=f"{'right' if k == 0 else 'left'} arm (tips[{k}]): min..max",
+            label=f"arm {arm}: min..max",
         )
-        ax.plot(xs, [r[f"dock_F_mean_{arm}"] for r in rows], "o", color=colours[k], ms=4)
+        ax.plot(
+            xs, [r[f"dock_F_mean_{arm}"] for r in rows], "o", color=colours[k % len(colours)], ms=4
+        )
         if len(f_lims) > 1:
             ax.plot(
                 xs, [r["F_lim"] for r in rows], "_", color="k", ms=10, label="F_lim" if k else None
@@ -787,10 +778,10 @@ def sweep(
     source, label = _source(scenario)
     keys = list(vary)
     combos = [dict(zip(keys, values, strict=True)) for values in itertools.product(*vary.values())]
-    _validate(source, label, overrides, combos)
+    labels = _validate(source, label, overrides, combos)
 
-    result = SweepResult(scenario=label, vary=vary, overrides=overrides, band=band)
-    result.rows = [_row(i, c, {"status": "pending"}, band) for i, c in enumerate(combos)]
+    result = SweepResult(scenario=label, vary=vary, overrides=overrides, band=band, labels=labels)
+    result.rows = [_row(i, c, {"status": "pending"}, band, labels) for i, c in enumerate(combos)]
     last_write = [0.0]
 
     def write(final: bool = False, with_plots: bool = False) -> None:
@@ -828,7 +819,7 @@ def sweep(
                 figures = future.result()
             except (Exception, CancelledError) as exc:  # the worker died, or the executor broke
                 figures = {"status": "error", "reason": f"worker: {type(exc).__name__}: {exc}"}
-            result.rows[i] = row = _row(i, combos[i], figures, band)
+            result.rows[i] = row = _row(i, combos[i], figures, band, labels)
             bar.update(1)
             n_bad = sum(r["status"] in ("failed", "error") for r in result.rows)
             bar.set_postfix(failed=n_bad, refresh=False)
@@ -841,12 +832,12 @@ def sweep(
         for future, i in futures.items():  # finished but not yet collected: keep them
             if result.rows[i]["status"] == "pending" and future.done() and not future.cancelled():
                 with contextlib.suppress(Exception):
-                    result.rows[i] = _row(i, combos[i], future.result(timeout=0), band)
+                    result.rows[i] = _row(i, combos[i], future.result(timeout=0), band, labels)
         if own:
             _stop_pool(executor)
         for i, row in enumerate(result.rows):
             if row["status"] == "pending":
-                result.rows[i] = _row(i, combos[i], {"status": "interrupted"}, band)
+                result.rows[i] = _row(i, combos[i], {"status": "interrupted"}, band, labels)
         write(final=True)  # the rows paid for; no plots, the user is waiting
         raise
     finally:

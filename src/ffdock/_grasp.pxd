@@ -1,0 +1,48 @@
+# cython: language_level=3
+"""Declarations of :mod:`ffdock._grasp`, for the other compiled modules and users' own laws."""
+
+cdef struct Geometry:
+    # One tip against one face of the object, world frame (m, m/s).
+    double nx, ny           # the face's outward normal n
+    double tx, ty           # its tangent t = z x n
+    double rx, ry           # the tip relative to the object's centre
+    double delta            # compression delta = offset - r . n (negative: off the face)
+    double delta_dot        # its rate
+    double slip             # tangential offset s of the tip from the pad's anchor
+    double slip_dot         # its rate
+
+cdef struct ContactTerms:
+    # What a contact law gives for one Geometry; the field order is ffdock.grasp.CONTACT_OUTPUTS.
+    double fx, fy           # force on the tip, N, world (the object receives the opposite)
+    double normal           # normal (gripping) force F >= 0, N
+    double tangential       # pad force F_t along t, N
+    double compression      # delta, m
+    double compression_rate  # delta_dot, m/s
+    double slip             # s, m
+    double switch           # where the contact is active: > 0, N
+
+cdef enum:
+    N_CONTACT_TERMS = 8     # doubles in ContactTerms
+
+cdef class Face:
+    cdef readonly double normal_x, normal_y, offset, anchor
+    cdef void geometry(self, const double* tip, const double* tip_vel, const double* body,
+                       Geometry* g) noexcept nogil
+
+cdef class ContactLaw:
+    cdef readonly double crush_limit
+    cdef readonly double K_p, R_p
+    cdef void normal_force(self, double delta, double delta_dot, bint active,
+                           double* force, double* switch) noexcept nogil
+    cdef void evaluate(self, const Geometry* g, bint active, ContactTerms* out) noexcept nogil
+
+cdef class PaperContact(ContactLaw):
+    cdef readonly double K_g, R_g
+
+cdef class HuntCrossleyContact(ContactLaw):
+    cdef readonly double K, n, lam
+
+cdef class RigidBody:
+    cdef readonly double mass, inertia
+    cdef void acceleration(self, const double* pose, int n, const double* points,
+                           const double* forces, double* acc) noexcept nogil

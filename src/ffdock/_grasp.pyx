@@ -1,0 +1,263 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True
+# cython: initializedcheck=False
+"""The contact laws and the floating object, compiled: the one text of each (MODEL.md section 2).
+
+Each law is a ``cdef`` method that the simulator's right-hand side
+(:mod:`ffdock._system`) calls in C, and each class also has a Python method
+that runs the same ``cdef`` method, which is what :mod:`ffdock.grasp` exposes
+and the tests test. Frames: world, SI units.
+
+- :class:`Face`: the geometry of one tip against one flat face of the object:
+  compression ``delta = offset - (p_tip - p_obj) . n``, tangential offset
+  ``s = (p_tip - p_obj) . t - anchor`` (``t = z x n``) and their rates along the
+  motion (``d n/dt = omega t``, ``d t/dt = -omega n``).
+- :class:`ContactLaw`: a normal law (the subclass's) and the soft pad, the same
+  for every law: ``F_t = -(K_p s + R_p s_dot)`` while in contact. The force on
+  the tip is ``F n + F_t t``; the object receives its opposite at the tip point.
+- :class:`PaperContact`: the gripper spring-damper ``F = K_g delta + R_g delta_dot``.
+- :class:`HuntCrossleyContact`: ``F = K delta^n + lambda delta^n delta_dot``.
+- :class:`RigidBody`: the object's acceleration under the reactions of the tip forces.
+
+A normal law never pulls: ``F = max(0, ...)`` in contact and 0 out of it. Which
+contacts are in contact is a mode held by the simulator between solver events;
+each law gives the continuous function ``switch`` (N) that is positive exactly
+where its contact is active (its compression and its force both positive), so
+that a solver event can stop where it crosses zero.
+"""
+
+from libc.math cimport cos, sin, pow, fabs, sqrt, isfinite
+
+import numpy as np
+
+
+cdef inline double pad_force(double K_p, double R_p, double s, double s_dot) noexcept nogil:
+    """The soft pad of every contact law: ``F_t = -(K_p s + R_p s_dot)``, N."""
+    return -(K_p * s + R_p * s_dot)
+
+
+def _finite(name, value):
+    x = float(value)
+    if not isfinite(x):
+        raise ValueError(f"{name}: got {value!r}; expected a finite number")
+    return x
+
+
+cdef class Face:
+    """A flat face of the object that one tip presses, fixed in the object's frame.
+
+    Parameters
+    ----------
+    normal : (2,) array_like
+        Outward normal of the face in the object's frame (normalised here).
+    offset : float
+        Distance from the object's centre to the face's plane along ``normal``, m.
+    anchor : float
+        Where the tangential pad is anchored on the face, as an offset along the
+        face's tangent ``t = z x n`` from the foot of the normal through the centre, m.
+    """
+
+    def __init__(self, normal, double offset, double anchor=0.0):
+        nx, ny = (_finite("Face.normal", v) for v in normal)
+        norm = sqrt(nx * nx + ny * ny)
+        if not norm > 0:
+            raise ValueError(f"Face.normal: got {tuple(normal)!r}; expected a non-zero 2-vector")
+        self.normal_x, self.normal_y = nx / norm, ny / norm
+        self.offset = _finite("Face.offset", offset)
+        self.anchor = _finite("Face.anchor", anchor)
+
+    @property
+    def normal(self):
+        """Outward unit normal in the object's frame, ``(n_x, n_y)``."""
+        return (self.normal_x, self.normal_y)
+
+    def __repr__(self):
+        return f"Face(normal={self.normal!r}, offset={self.offset!r}, anchor={self.anchor!r})"
+
+    def __reduce__(self):
+        return Face, (self.normal, self.offset, self.anchor)
+
+    def __eq__(self, other):
+        return isinstance(other, Face) and self.__reduce__() == other.__reduce__()
+
+    def __hash__(self):
+        return hash(self.__reduce__()[1])
+
+    cdef void geometry(self, const double* tip, const double* tip_vel, const double* body,
+                       Geometry* g) noexcept nogil:
+        """``g`` for a tip ``(x, y)``, ``(x_dot, y_dot)`` against this face of the body
+        ``(x, y, phi, x_dot, y_dot, phi_dot)``."""
+        cdef double c = cos(body[2]), s = sin(body[2])
+        cdef double wx = tip_vel[0] - body[3], wy = tip_vel[1] - body[4], omega = body[5]
+        cdef double r_n, r_t
+        g.nx = c * self.normal_x - s * self.normal_y
+        g.ny = s * self.normal_x + c * self.normal_y
+        g.tx, g.ty = -g.ny, g.nx
+        g.rx, g.ry = tip[0] - body[0], tip[1] - body[1]
+        r_n = g.rx * g.nx + g.ry * g.ny
+        r_t = g.rx * g.tx + g.ry * g.ty
+        g.delta = self.offset - r_n
+        g.delta_dot = -(wx * g.nx + wy * g.ny) - omega * r_t
+        g.slip = r_t - self.anchor
+        g.slip_dot = (wx * g.tx + wy * g.ty) - omega * r_n
+
+
+cdef class ContactLaw:
+    """Base of the contact laws: a normal law (the subclass's) plus the soft pad.
+
+    Parameters
+    ----------
+    K_p, R_p : float
+        Pad stiffness (N/m) and damping (N s/m).
+    crush_limit : float
+        Normal force flagged as crushing the object, N (a diagnostic).
+    """
+
+    def __init__(self, *, double K_p, double R_p, double crush_limit):
+        self.K_p, self.R_p, self.crush_limit = K_p, R_p, crush_limit
+
+    cdef void normal_force(self, double delta, double delta_dot, bint active,
+                           double* force, double* switch) noexcept nogil:
+        """The normal law: ``force`` (>= 0, N) in the mode ``active``, and ``switch`` (N)."""
+        force[0] = 0.0
+        switch[0] = -1.0
+
+    cdef void evaluate(self, const Geometry* g, bint active, ContactTerms* out) noexcept nogil:
+        """Every term of the contact at ``g`` in the mode ``active``."""
+        cdef double normal, switch, tangential
+        self.normal_force(g.delta, g.delta_dot, active, &normal, &switch)
+        tangential = pad_force(self.K_p, self.R_p, g.slip, g.slip_dot) if active else 0.0
+        out.fx = normal * g.nx + tangential * g.tx
+        out.fy = normal * g.ny + tangential * g.ty
+        out.normal, out.tangential = normal, tangential
+        out.compression, out.compression_rate = g.delta, g.delta_dot
+        out.slip, out.switch = g.slip, switch
+
+    def contact(self, Face face, tip, body, active=None):
+        """The contact of a tip with ``face`` of the body, as the simulator computes it.
+
+        Parameters
+        ----------
+        face : Face
+        tip : ((2,), (2,)) array_like
+            Tip position (m) and velocity (m/s), world frame.
+        body : ((3,), (3,)) array_like
+            Object pose ``(x, y, phi)`` and its rate, world frame.
+        active : bool, optional
+            The mode a simulator holds; ``None``: decided from the state (in
+            contact where ``switch > 0``).
+
+        Returns
+        -------
+        tuple of float
+            ``(f_x, f_y, normal, tangential, compression, compression_rate, slip,
+            switch)``: the fields of :class:`ContactTerms`.
+        """
+        cdef double p[2]
+        cdef double v[2]
+        cdef double b[6]
+        cdef Geometry g
+        cdef ContactTerms out
+        cdef int i
+        for i in range(2):
+            p[i], v[i] = tip[0][i], tip[1][i]
+        for i in range(3):
+            b[i], b[3 + i] = body[0][i], body[1][i]
+        face.geometry(p, v, b, &g)
+        if active is None:
+            self.evaluate(&g, True, &out)
+            if not out.switch > 0:
+                self.evaluate(&g, False, &out)
+        else:
+            self.evaluate(&g, bool(active), &out)
+        return (out.fx, out.fy, out.normal, out.tangential, out.compression,
+                out.compression_rate, out.slip, out.switch)
+
+    def switch(self, double delta, double delta_dot):
+        """The law's ``switch`` (N) at compression ``delta`` (m) and its rate (m/s)."""
+        cdef double force, switch
+        self.normal_force(delta, delta_dot, True, &force, &switch)
+        return switch
+
+
+cdef class PaperContact(ContactLaw):
+    """The paper's gripper (MODEL.md section 2): ``F = max(0, K_g delta + R_g delta_dot)``.
+
+    In contact while ``switch = min(K_g delta, K_g delta + R_g delta_dot) > 0``: both
+    the spring's compression and the spring-damper force are positive.
+    """
+
+    def __init__(self, *, double K_g, double R_g, double K_p, double R_p, double crush_limit):
+        super().__init__(K_p=K_p, R_p=R_p, crush_limit=crush_limit)
+        self.K_g, self.R_g = K_g, R_g
+
+    cdef void normal_force(self, double delta, double delta_dot, bint active,
+                           double* force, double* switch) noexcept nogil:
+        cdef double spring = self.K_g * delta
+        cdef double damped = spring + self.R_g * delta_dot
+        switch[0] = spring if spring < damped else damped
+        force[0] = (damped if damped > 0.0 else 0.0) if active else 0.0
+
+
+cdef class HuntCrossleyContact(ContactLaw):
+    """Hunt and Crossley's contact: ``F = max(0, K delta^n + lambda delta^n delta_dot)``.
+
+    ``n`` is the exponent (3/2 for Hertz's spheres), ``lambda`` the hysteretic
+    damping; the force vanishes with the compression, so it does not jump at
+    impact. With ``a = |delta|^n`` and the signed spring ``K sign(delta) a``, the
+    switch is ``min(K sign(delta) a, K sign(delta) a + lambda a delta_dot)``:
+    negative off the face, positive exactly where the law pushes.
+    """
+
+    def __init__(self, *, double K, double n, double lam, double K_p, double R_p,
+                 double crush_limit):
+        super().__init__(K_p=K_p, R_p=R_p, crush_limit=crush_limit)
+        self.K, self.n, self.lam = K, n, lam
+
+    cdef void normal_force(self, double delta, double delta_dot, bint active,
+                           double* force, double* switch) noexcept nogil:
+        cdef double a = pow(fabs(delta), self.n)
+        cdef double spring = self.K * a if delta > 0.0 else -self.K * a
+        cdef double damped = spring + self.lam * a * delta_dot
+        switch[0] = spring if spring < damped else damped
+        force[0] = (damped if damped > 0.0 else 0.0) if active else 0.0
+
+
+cdef class RigidBody:
+    """The floating object: a free planar rigid body (MODEL.md section 2).
+
+    Parameters
+    ----------
+    mass : float
+        kg.
+    inertia : float
+        About its centre of mass, kg m^2.
+    """
+
+    def __init__(self, *, double mass, double inertia):
+        self.mass, self.inertia = mass, inertia
+
+    cdef void acceleration(self, const double* pose, int n, const double* points,
+                           const double* forces, double* acc) noexcept nogil:
+        """``acc = (x_ddot, y_ddot, phi_ddot)`` under the opposites of the ``n`` forces on
+        the tips, ``forces[2k:2k+2]`` at ``points[2k:2k+2]`` (Newton's third law)."""
+        cdef double fx = 0.0, fy = 0.0, torque = 0.0
+        cdef int k
+        for k in range(n):
+            fx -= forces[2 * k]
+            fy -= forces[2 * k + 1]
+            torque -= ((points[2 * k] - pose[0]) * forces[2 * k + 1]
+                       - (points[2 * k + 1] - pose[1]) * forces[2 * k])
+        acc[0], acc[1], acc[2] = fx / self.mass, fy / self.mass, torque / self.inertia
+
+    def accelerate(self, pose, points, forces):
+        """:meth:`acceleration` from Python: ``pose`` (3,), ``points`` and ``forces`` (n, 2)."""
+        cdef double[::1] p = np.ascontiguousarray(pose, dtype=float).reshape(-1)
+        cdef double[::1] pts = np.ascontiguousarray(points, dtype=float).reshape(-1)
+        cdef double[::1] f = np.ascontiguousarray(forces, dtype=float).reshape(-1)
+        if p.shape[0] != 3 or pts.shape[0] != f.shape[0] or pts.shape[0] % 2:
+            raise ValueError("RigidBody.accelerate: expected pose (3,), points and forces (n, 2)")
+        out = np.empty(3)
+        cdef double[::1] acc = out
+        self.acceleration(&p[0], pts.shape[0] // 2, &pts[0] if pts.shape[0] else NULL,
+                          &f[0] if f.shape[0] else NULL, &acc[0])
+        return out

@@ -1,0 +1,49 @@
+# cython: language_level=3
+"""Declarations of :mod:`ffdock._impedance`, for the other compiled modules and users' own laws."""
+
+cdef class ForceLimitLaw:
+    cdef readonly int n_state, n_mode, n_guard, n_output
+    cdef readonly double F_lim
+    cdef double gain(self, double force, const double* y, const int* mode, double* y_rate,
+                     double* guards, double* outputs) noexcept nogil
+
+cdef class PaperForceLimit(ForceLimitLaw):
+    cdef readonly double K_ini, K_GP, K_GI, tau_r
+
+cdef class ImpedanceArm:
+    cdef readonly int d, nf
+    cdef readonly int offset          # where its state block (q_f, q_f_dot, z) starts
+    cdef readonly double alpha, M_c, R_c, K_c, mu, beta, K_F, R_F
+    cdef double MF[3]
+    cdef double n[2]                  # grasp normal (world), P = n n^T
+    # What prepare() leaves for the closed loop's solve
+    cdef double e[2]                  # velocity error
+    cdef double b_u[2]                # the effort rows' right-hand side
+    cdef double b_q[3]                # the foundation rows' right-hand side
+    cdef double Jf[2][3]              # foundation Jacobian (Eqs 12-13)
+    cdef double nJf[3]                # n^T J_f
+    cdef void prepare(self, const double* x, const double* pos, const double* vel,
+                      const double* vel_base, const double* Am_v, const double* Am_dv,
+                      const double* base, double phi, const double* v_ref, const double* a_ref,
+                      double gamma) noexcept nogil
+
+cdef class LoopKernel:
+    cdef readonly int nv, nb, n_arms, d, n_u
+    cdef bint planar
+    cdef tuple arms
+    cdef const double[:, :] M
+    cdef const double[:] nle, base
+    cdef list tips
+    cdef double[:, ::1] J             # the tips' Jacobian rows, (n_arms d, nv)
+    cdef double[:, ::1] Jd            # their time variation
+    cdef double[::1, :] L             # Cholesky factor of M, column-major
+    cdef double[::1, :] B             # [-h + J^T f | S], then M^-1 of it, column-major
+    cdef double[::1, :] H             # the efforts' system, column-major
+    cdef double[::1] nu, pos, vel, vel_base, Am_v, Am_dv, gammas
+    cdef readonly object tau          # generalised actuator force of the last solve, (nv,)
+    cdef double[::1] _tau
+    cdef int[::1] piv
+    cdef int tip_positions(self) except -1
+    cdef int kinematics(self, const double[::1] x, tuple jacobians) except -1
+    cdef int solve(self, double t, const double[::1] x, const double* v_ref, const double* a_ref,
+                   const double* gammas, const double* forces, double[::1] dx) except -1

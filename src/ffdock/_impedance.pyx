@@ -1,0 +1,447 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True
+# cython: initializedcheck=False
+"""The impedance controller, the virtual foundation and the force-limit laws, compiled.
+
+The one text of MODEL.md section 3; :mod:`ffdock.impedance` exposes it and the
+docking system's right-hand side (:mod:`ffdock._system`) runs it.
+
+Per arm ``k`` (:class:`ImpedanceArm`), in the world frame and task dimension ``d``:
+
+- measured tip velocity ``v_m = A_m v = J_theta theta_dot + alpha J_base v_base``;
+- velocity error ``e = v_ref - v_m - (1 - gamma) P v_tf``, ``v_tf = J_f q_f_dot`` the
+  tip velocity of the foundation's motion with the arm locked (Eqs 12-13),
+  ``P = n n^T`` the projector on the grasp normal ``n``;
+- effort ``u = M_c e_dot + R_c e + K_c z``, ``z_dot = e``;
+- joint torques ``tau = J_theta^T (mu u)``, the base unactuated;
+- foundation ``M_F q_f_ddot + R_F q_f_dot + K_F q_f = beta J_f^T u``.
+
+In the plane ``J_f = [[1, 0, -rho_y], [0, 1, rho_x]]``, with the lever ``rho``
+from the base's centre of mass to the tip turned by ``phi_f - phi`` (the arm as
+if mounted on the foundation); the lever turns with ``phi_f`` and with the
+joints' share ``w`` of the tip's velocity, so ``J_f_dot q_f_dot = -phi_f_dot^2 rho
++ phi_f_dot (-w_y, w_x)`` (``w`` turned likewise). In one DOF ``J_f = 1``.
+
+The closed loop (:class:`LoopKernel`)
+-------------------------------------
+``M_c e_dot`` holds accelerations, so the robot's, the foundations' and the
+efforts' equations are solved together (``gamma`` held: its rate is neglected
+there, MODEL.md section 3). With ``nu_k = -mu u_k``:
+
+- robot: ``M v_dot + S nu = -h + J^T f``, ``S = [0; J_theta^T]``;
+- foundation ``k``: ``M_F q_f_ddot + C_k nu_k = b_q,k = -K_F q_f - R_F q_f_dot``,
+  ``C_k = (beta / mu) J_f,k^T``;
+- effort ``k``: ``E_k v_dot + D_k q_f_ddot - nu_k / mu = b_u,k``, ``E_k = M_c A_m,k``,
+  ``D_k = M_c (1 - gamma_k) P_k J_f,k``, ``b_u,k = M_c (a_ref - A_m_dot v - (1 - gamma)
+  P J_f_dot q_f_dot) + R_c e + K_c z``.
+
+The robot's rows are eliminated by a Cholesky factorisation of ``M``
+(``v_dot = a_0 - G nu`` with ``[a_0 | G] = M^-1 [-h + J^T f | S]``) and the
+diagonal ``M_F`` rows by hand, which leaves one ``(n_arms d)``-square system:
+
+    ``(E G + blockdiag(D_k M_F^-1 C_k + I / mu)) nu = E a_0 + D M_F^-1 b_q - b_u``
+
+(``nv^3 / 3`` flops for the factorisation rather than ``2 (nv + n_arms (nf + d))^3 / 3``
+for the whole system by LU). LAPACK is SciPy's (``scipy.linalg.cython_lapack``),
+column-major; Pinocchio's matrices are read through strided memoryviews.
+"""
+
+from libc.math cimport cos, sin
+from scipy.linalg.cython_lapack cimport dgesv, dpotrf, dpotrs
+
+import numpy as np
+
+
+# --------------------------------------------------------------------------- force limits
+
+
+cdef class ForceLimitLaw:
+    """Base of the force-limit laws: what sets the foundation compensation gain ``gamma``.
+
+    A law reads its arm's normal force ``F`` and its own state block ``y``
+    (``n_state`` entries) and modes (``n_mode``), and gives ``gamma``, the rate of
+    ``y``, its guard functions (``n_guard``: the solver stops where one crosses
+    zero) and its outputs (``n_output``, the first of which is ``gamma``).
+    """
+
+    def __init__(self, *, double F_lim, int n_state, int n_mode, int n_guard, int n_output):
+        self.F_lim = F_lim
+        self.n_state, self.n_mode, self.n_guard, self.n_output = n_state, n_mode, n_guard, n_output
+
+    cdef double gain(self, double force, const double* y, const int* mode, double* y_rate,
+                     double* guards, double* outputs) noexcept nogil:
+        """``gamma``; writes ``y_rate``, ``guards`` and ``outputs``."""
+        outputs[0] = 1.0
+        return 1.0
+
+    def evaluate(self, double force, y, mode):
+        """:meth:`gain` from Python: ``(gamma, y_rate, guards, outputs)`` at ``force`` (N).
+
+        ``y`` and ``mode`` are sequences of the law's state and modes.
+        """
+        cdef double[::1] ys = np.ascontiguousarray(y, dtype=float).reshape(-1)
+        cdef int[::1] ms = np.ascontiguousarray(mode, dtype=np.intc).reshape(-1)
+        if ys.shape[0] != self.n_state or ms.shape[0] != self.n_mode:
+            raise ValueError(f"{type(self).__name__}.evaluate: expected {self.n_state} "
+                             f"state(s) and {self.n_mode} mode(s)")
+        rate = np.zeros(self.n_state)
+        guards = np.zeros(self.n_guard)
+        outputs = np.zeros(self.n_output)
+        cdef double[::1] r = rate
+        cdef double[::1] g = guards
+        cdef double[::1] o = outputs
+        cdef double gam = self.gain(force, &ys[0] if ys.shape[0] else NULL,
+                                    &ms[0] if ms.shape[0] else NULL,
+                                    &r[0] if r.shape[0] else NULL,
+                                    &g[0] if g.shape[0] else NULL, &o[0])
+        return gam, rate, guards, outputs
+
+
+cdef class PaperForceLimit(ForceLimitLaw):
+    """The paper's adaptive gain, Eqs 14-15 (MODEL.md section 3).
+
+    ``gamma = 1 - swi [K_ini + K_GP (F - F_lim) + K_GI Y]`` and
+    ``Y_dot = -tau_r Y + swi (F - F_lim)`` with ``swi`` its one mode (1: force
+    control on) and ``Y`` its one state, held at 0 while ``swi = 0``. Its guard
+    is ``F - F_lim``: the switch of Eq 14. Its output is ``gamma``.
+    """
+
+    def __init__(self, *, double F_lim, double K_ini, double K_GP, double K_GI, double tau_r):
+        super().__init__(F_lim=F_lim, n_state=1, n_mode=1, n_guard=1, n_output=1)
+        self.K_ini, self.K_GP, self.K_GI, self.tau_r = K_ini, K_GP, K_GI, tau_r
+
+    cdef double gain(self, double force, const double* y, const int* mode, double* y_rate,
+                     double* guards, double* outputs) noexcept nogil:
+        cdef double error = force - self.F_lim
+        cdef double gamma = 1.0
+        guards[0] = error
+        if mode[0]:
+            gamma = 1.0 - (self.K_ini + self.K_GP * error + self.K_GI * y[0])
+            y_rate[0] = -self.tau_r * y[0] + error
+        else:
+            y_rate[0] = 0.0
+        outputs[0] = gamma
+        return gamma
+
+
+# --------------------------------------------------------------------------- one arm
+
+
+cdef class ImpedanceArm:
+    """One arm's impedance controller with its virtual foundation (MODEL.md section 3).
+
+    Its state block, at ``offset``: the foundation pose ``q_f`` (``nf``), its
+    velocity (``nf``) and the error integral ``z`` (``d``).
+
+    Parameters
+    ----------
+    d : {1, 2}
+        Task dimension; the foundation has ``nf = 3`` dofs in the plane, 1 in one DOF.
+    offset : int
+        Where the arm's state block starts in the state vector.
+    normal : (d,) array_like
+        Grasp normal ``n`` (unit, world).
+    alpha, M_c, R_c, K_c, mu, beta : float
+        The controller (:class:`ffdock.impedance.ControllerParams`).
+    M_f, I_f, K_f, R_f : float
+        The foundation (:class:`ffdock.impedance.FoundationParams`).
+    """
+
+    def __init__(self, *, int d, int offset, normal, double alpha, double M_c, double R_c,
+                 double K_c, double mu, double beta, double M_f, double I_f, double K_f,
+                 double R_f):
+        if d not in (1, 2) or len(normal) != d:
+            raise ValueError(f"ImpedanceArm: d = {d} with a normal of {len(normal)} entries; "
+                             "expected d in (1, 2) and a normal of d entries")
+        self.d, self.nf, self.offset = d, (3 if d == 2 else 1), offset
+        self.alpha, self.M_c, self.R_c, self.K_c = alpha, M_c, R_c, K_c
+        self.mu, self.beta, self.K_F, self.R_F = mu, beta, K_f, R_f
+        self.MF[0], self.MF[1], self.MF[2] = (M_f, M_f, I_f) if d == 2 else (M_f, 0.0, 0.0)
+        self.n[0] = normal[0]
+        self.n[1] = normal[1] if d == 2 else 0.0
+
+    @property
+    def normal(self):
+        """The grasp normal ``n``, world frame."""
+        return tuple(self.n[r] for r in range(self.d))
+
+    cdef void prepare(self, const double* x, const double* pos, const double* vel,
+                      const double* vel_base, const double* Am_v, const double* Am_dv,
+                      const double* base, double phi, const double* v_ref, const double* a_ref,
+                      double gamma) noexcept nogil:
+        """``e``, ``J_f``, ``n^T J_f`` and the right-hand sides ``b_u``, ``b_q`` of the arm's rows.
+
+        ``pos``, ``vel``, ``vel_base`` (``J_base v_base``), ``Am_v``, ``Am_dv`` and the
+        references are the arm's ``d`` entries; ``base`` the base's position.
+        """
+        cdef int off = self.offset, nf = self.nf, d = self.d, r, j
+        cdef const double* q_f = x + off
+        cdef const double* q_f_dot = x + off + nf
+        cdef const double* z = x + off + 2 * nf
+        cdef double g1 = 1.0 - gamma, n_vtf = 0.0, n_drift = 0.0
+        cdef double cd, sd, rx, ry, rho_x, rho_y, wx, wy, wfx, wfy, w_f
+        if d == 2:
+            # The lever rho of Eq 12 and the joints' share w of the tip velocity, turned into
+            # the foundation's frame.
+            cd, sd = cos(q_f[2] - phi), sin(q_f[2] - phi)
+            rx, ry = pos[0] - base[0], pos[1] - base[1]
+            rho_x, rho_y = cd * rx - sd * ry, sd * rx + cd * ry
+            wx, wy = vel[0] - vel_base[0], vel[1] - vel_base[1]
+            wfx, wfy = cd * wx - sd * wy, sd * wx + cd * wy
+            self.Jf[0][0], self.Jf[0][1], self.Jf[0][2] = 1.0, 0.0, -rho_y
+            self.Jf[1][0], self.Jf[1][1], self.Jf[1][2] = 0.0, 1.0, rho_x
+            w_f = q_f_dot[2]
+            # n . J_f_dot q_f_dot = n . (-phi_f_dot^2 rho + phi_f_dot (-w_y, w_x))
+            n_drift = w_f * (self.n[1] * wfx - self.n[0] * wfy
+                             - w_f * (self.n[0] * rho_x + self.n[1] * rho_y))
+        else:
+            self.Jf[0][0] = 1.0
+        for j in range(nf):
+            self.nJf[j] = 0.0
+            for r in range(d):
+                self.nJf[j] += self.n[r] * self.Jf[r][j]
+            n_vtf += self.nJf[j] * q_f_dot[j]
+            self.b_q[j] = -self.K_F * q_f[j] - self.R_F * q_f_dot[j]
+        for r in range(d):
+            self.e[r] = v_ref[r] - Am_v[r] - g1 * self.n[r] * n_vtf
+            self.b_u[r] = (self.M_c * (a_ref[r] - Am_dv[r] - g1 * self.n[r] * n_drift)
+                           + self.R_c * self.e[r] + self.K_c * z[r])
+
+
+# --------------------------------------------------------------------------- the closed loop
+
+
+cdef class LoopKernel:
+    """The robot and its arms' controllers, one evaluation after a Pinocchio pass.
+
+    Built from the live views of a Pinocchio data (``data.M``, ``data.nle``, the
+    base's and the tips' translations), which Pinocchio overwrites in place.
+    :meth:`kinematics` reads the tips' Jacobians of a pass; :meth:`solve` then
+    gives the robot's and the arms' blocks of the state derivative.
+
+    Parameters
+    ----------
+    nv, nb : int
+        Robot velocity size and root (base) velocity size.
+    planar : bool
+        Planar root ``(x, y, phi)`` (else a prismatic one).
+    M, nle : array_like
+        Views of ``data.M`` (its upper triangle is read) and ``data.nle``.
+    base : array_like
+        View of the base's translation (``data.oMi[1].translation``).
+    tips : list of array_like
+        Views of the tips' translations (``data.oMf[f].translation``), in arm order.
+    arms : tuple of ImpedanceArm
+        One per tip.
+    """
+
+    def __init__(self, *, int nv, int nb, bint planar, M, nle, base, list tips, tuple arms):
+        cdef ImpedanceArm arm
+        self.nv, self.nb, self.planar, self.n_arms = nv, nb, planar, len(arms)
+        self.M, self.nle, self.base, self.tips, self.arms = M, nle, base, tips, arms
+        if not arms or len(tips) != len(arms):
+            raise ValueError("LoopKernel: expected one tip per arm, at least one arm")
+        self.d = (<ImpedanceArm>arms[0]).d
+        for a in arms:
+            arm = <ImpedanceArm?>a
+            if arm.d != self.d:
+                raise ValueError("LoopKernel: every arm must have the same task dimension")
+        self.n_u = self.n_arms * self.d
+        # The loops below do not check bounds: check the sizes once, here and in kinematics().
+        if (self.M.shape[0] != nv or self.M.shape[1] != nv or self.nle.shape[0] != nv
+                or self.base.shape[0] < self.d or not 0 <= nb <= nv
+                or any(np.shape(tip)[0] < self.d for tip in tips)):
+            raise ValueError("LoopKernel: inconsistent sizes of M, nle, base or the tips")
+        n_u = self.n_u
+        self.J = np.zeros((n_u, nv))
+        self.Jd = np.zeros((n_u, nv))
+        self.L = np.zeros((nv, nv), order="F")
+        self.B = np.zeros((nv, 1 + n_u), order="F")
+        self.H = np.zeros((n_u, n_u), order="F")
+        self.nu, self.gammas = np.zeros(n_u), np.zeros(self.n_arms)
+        self.pos, self.vel, self.vel_base = np.zeros(n_u), np.zeros(n_u), np.zeros(n_u)
+        self.Am_v, self.Am_dv = np.zeros(n_u), np.zeros(n_u)
+        self.tau = np.zeros(nv)
+        self._tau = self.tau
+        self.piv = np.zeros(n_u, dtype=np.intc)
+
+    cdef int tip_positions(self) except -1:
+        """Copy the tips' positions from Pinocchio's data into ``pos``."""
+        cdef const double[:] p
+        cdef int k, r
+        for k in range(self.n_arms):
+            p = self.tips[k]
+            for r in range(self.d):
+                self.pos[self.d * k + r] = p[r]
+        return 0
+
+    cdef int kinematics(self, const double[::1] x, tuple jacobians) except -1:
+        """The tips' positions, velocities ``J v``, ``J_base v_base``, ``A_m v`` and ``A_m_dot v``.
+
+        ``jacobians``: the tips' Jacobians, then their time variations, (>= d, nv) each,
+        LOCAL_WORLD_ALIGNED, from the Pinocchio pass at ``x``.
+        """
+        cdef int nv = self.nv, nb = self.nb, d = self.d, k, r, i, j
+        cdef const double[:, :] Jk
+        cdef const double[:, :] dJk
+        cdef double s, sb, sd, sdb, vj, g1
+        if x.shape[0] < 2 * nv or len(jacobians) != 2 * self.n_arms:
+            raise ValueError(f"LoopKernel: x has {x.shape[0]} entries (expected >= {2 * nv}) "
+                             f"and {len(jacobians)} Jacobians (expected {2 * self.n_arms})")
+        self.tip_positions()
+        for k in range(self.n_arms):
+            Jk, dJk = jacobians[k], jacobians[self.n_arms + k]
+            if (Jk.shape[0] < d or Jk.shape[1] != nv or dJk.shape[0] < d
+                    or dJk.shape[1] != nv):
+                raise ValueError(f"LoopKernel: a Jacobian is {Jk.shape[0]} x {Jk.shape[1]} or "
+                                 f"{dJk.shape[0]} x {dJk.shape[1]}, expected (>= {d}) x {nv}")
+            g1 = 1.0 - (<ImpedanceArm>self.arms[k]).alpha
+            for r in range(d):
+                i = d * k + r
+                s = sb = sd = sdb = 0.0
+                for j in range(nv):
+                    vj = x[nv + j]
+                    self.J[i, j], self.Jd[i, j] = Jk[r, j], dJk[r, j]
+                    s += Jk[r, j] * vj
+                    sd += dJk[r, j] * vj
+                    if j < nb:
+                        sb += Jk[r, j] * vj
+                        sdb += dJk[r, j] * vj
+                self.vel[i], self.vel_base[i] = s, sb
+                self.Am_v[i], self.Am_dv[i] = s - g1 * sb, sd - g1 * sdb
+        return 0
+
+    cdef int solve(self, double t, const double[::1] x, const double* v_ref, const double* a_ref,
+                   const double* gammas, const double* forces, double[::1] dx) except -1:
+        """The robot's and the arms' blocks of ``dx`` after :meth:`kinematics` (module docstring).
+
+        ``v_ref``, ``a_ref`` and ``forces`` (on the tips) are ``(n_arms d)`` arrays, world.
+        """
+        cdef int nv = self.nv, nb = self.nb, d = self.d, n_u = self.n_u, nrhs = 1 + n_u
+        cdef int i, j, k, r, c, cc, off, info = 0, one = 1
+        cdef char lower = b"L"
+        cdef double s, d_k, phi = x[2] if self.planar else 0.0
+        cdef double[::1, :] L = self.L, B = self.B, H = self.H
+        cdef double[::1] nu = self.nu
+        cdef ImpedanceArm arm
+        cdef double base[2]
+        # The robot's rows: [a_0 | G] = M^-1 [-h + J^T f | S], S = [0; J_theta^T].
+        # Pinocchio's algorithms write the upper triangle of M; LAPACK reads L's lower one.
+        for j in range(nv):
+            for i in range(j, nv):
+                L[i, j] = self.M[j, i]
+            s = -self.nle[j]
+            for r in range(n_u):
+                s += self.J[r, j] * forces[r]
+                B[j, 1 + r] = self.J[r, j] if j >= nb else 0.0
+            B[j, 0] = s
+        dpotrf(&lower, &nv, &L[0, 0], &nv, &info)
+        if info != 0:
+            raise np.linalg.LinAlgError(
+                f"mass matrix not positive definite (LAPACK dpotrf info {info})")
+        dpotrs(&lower, &nv, &nrhs, &L[0, 0], &nv, &B[0, 0], &nv, &info)
+        if info != 0:  # only for an illegal argument
+            raise RuntimeError(f"LAPACK dpotrs info {info}")
+        base[0] = self.base[0]
+        base[1] = self.base[1] if d == 2 else 0.0
+        # Per arm, the foundation's and the effort's rows, then the efforts' system for nu:
+        # E G + blockdiag(D_k M_F^-1 C_k + I / mu), column-major.
+        for k in range(self.n_arms):
+            arm = <ImpedanceArm>self.arms[k]
+            i = d * k
+            arm.prepare(&x[0], &self.pos[i], &self.vel[i], &self.vel_base[i], &self.Am_v[i],
+                        &self.Am_dv[i], base, phi, &v_ref[i], &a_ref[i], gammas[k])
+            for r in range(d):
+                i = d * k + r
+                d_k = arm.M_c * (1.0 - gammas[k]) * arm.n[r]   # D_k's row factor
+                s = 0.0
+                for j in range(arm.nf):
+                    s += arm.nJf[j] / arm.MF[j] * arm.b_q[j]
+                nu[i] = d_k * s - arm.b_u[r]
+                for c in range(1 + n_u):
+                    s = 0.0
+                    for j in range(nv):
+                        s += self.J[i, j] * (arm.M_c * (arm.alpha if j < nb else 1.0)) * B[j, c]
+                    if c == 0:
+                        nu[i] += s       # E a_0
+                    else:
+                        H[i, c - 1] = s
+                for cc in range(d):  # C_k = (beta / mu) J_f^T
+                    s = 0.0
+                    for j in range(arm.nf):
+                        s += arm.nJf[j] / arm.MF[j] * (arm.beta / arm.mu) * arm.Jf[cc][j]
+                    H[i, d * k + cc] += d_k * s
+                H[i, i] += 1.0 / arm.mu
+        dgesv(&n_u, &one, &H[0, 0], &n_u, &self.piv[0], &nu[0], &n_u, &info)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"singular closed-loop system (LAPACK dgesv info {info})")
+        # The derivative: configuration rate, v_dot = a_0 - G nu, then per arm q_f_dot,
+        # q_f_ddot and e; the generalised actuator force -S nu = J_theta^T (mu u).
+        if self.planar:
+            dx[0] = cos(phi) * x[nv] - sin(phi) * x[nv + 1]
+            dx[1] = sin(phi) * x[nv] + cos(phi) * x[nv + 1]
+            j = 2
+        else:
+            j = 0
+        while j < nv:
+            dx[j] = x[nv + j]
+            j += 1
+        for j in range(nv):
+            s = B[j, 0]
+            self._tau[j] = 0.0
+            for c in range(n_u):
+                s -= B[j, 1 + c] * nu[c]
+                if j >= nb:
+                    self._tau[j] -= self.J[c, j] * nu[c]
+            dx[nv + j] = s
+        for k in range(self.n_arms):
+            arm = <ImpedanceArm>self.arms[k]
+            off = arm.offset
+            for j in range(arm.nf):
+                s = arm.b_q[j]
+                for cc in range(d):
+                    s -= (arm.beta / arm.mu) * arm.Jf[cc][j] * nu[d * k + cc]
+                dx[off + j] = x[off + arm.nf + j]
+                dx[off + arm.nf + j] = s / arm.MF[j]
+            for r in range(d):
+                dx[off + 2 * arm.nf + r] = arm.e[r]
+        return 0
+
+    # ------------------------------------------------------------------ from Python
+
+    def tip_state(self, x, tuple jacobians):
+        """Tip positions and velocities ``(n_arms, d)`` each, from a Pinocchio pass at ``x``."""
+        cdef double[::1] xs = np.ascontiguousarray(x, dtype=float)
+        self.kinematics(xs, jacobians)
+        shape = (self.n_arms, self.d)
+        pos, vel = np.asarray(self.pos).reshape(shape), np.asarray(self.vel).reshape(shape)
+        return pos.copy(), vel.copy()
+
+    def derivative(self, x, tuple jacobians, v_ref, a_ref, gammas, forces, int size):
+        """One evaluation from Python: ``(dx, u, e, tau)``.
+
+        ``x`` is a state of ``size`` entries (the robot's block first, each arm's at its
+        offset); ``v_ref``, ``a_ref`` and ``forces`` are ``(n_arms, d)``, ``gammas``
+        ``(n_arms,)``. ``dx`` has ``size`` entries; those of other blocks are left at 0.
+        """
+        cdef double[::1] xs = np.ascontiguousarray(x, dtype=float)
+        cdef double[::1] vr = np.ascontiguousarray(v_ref, dtype=float).reshape(-1)
+        cdef double[::1] ar = np.ascontiguousarray(a_ref, dtype=float).reshape(-1)
+        cdef double[::1] g = np.ascontiguousarray(gammas, dtype=float).reshape(-1)
+        cdef double[::1] f = np.ascontiguousarray(forces, dtype=float).reshape(-1)
+        cdef int k
+        if (xs.shape[0] != size or vr.shape[0] != self.n_u or ar.shape[0] != self.n_u
+                or f.shape[0] != self.n_u or g.shape[0] != self.n_arms):
+            raise ValueError(f"LoopKernel.derivative: expected x of {size}, references and "
+                             f"forces of {self.n_arms} x {self.d}, {self.n_arms} gammas")
+        for k in range(self.n_arms):
+            arm = <ImpedanceArm>self.arms[k]
+            if not 2 * self.nv <= arm.offset <= size - 2 * arm.nf - self.d:
+                raise ValueError("LoopKernel.derivative: an arm's block lies outside x")
+        dx = np.zeros(size)
+        self.kinematics(xs, jacobians)
+        self.solve(0.0, xs, &vr[0], &ar[0], &g[0], &f[0], dx)
+        shape = (self.n_arms, self.d)
+        u = -np.asarray(self.nu).reshape(shape) / np.array(
+            [(<ImpedanceArm>a).mu for a in self.arms])[:, None]
+        e = np.array([[(<ImpedanceArm>a).e[r] for r in range(self.d)] for a in self.arms])
+        return dx, u, e, self.tau.copy()

@@ -1,0 +1,239 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True
+# cython: initializedcheck=False
+"""The docking system's right-hand side after its Pinocchio pass, composed from its parts.
+
+:class:`DockingKernel` calls, per evaluation, the parts that
+:class:`ffdock.system.DockingSystem` assembled, each at its block of the
+state: the robot and the arms' controllers (:class:`ffdock._impedance.LoopKernel`),
+each arm's contact (:class:`ffdock._grasp.Face` and :class:`ffdock._grasp.ContactLaw`),
+each arm's force-limit law (:class:`ffdock._impedance.ForceLimitLaw`), the
+manoeuvre's references (:class:`PaperPath`, Eqs 16-19) and the object
+(:class:`ffdock._grasp.RigidBody`). It writes no physics of its own: it
+moves numbers between the parts.
+
+Layouts (made by :mod:`ffdock.system`, checked here): the state ``x`` of
+``size`` entries; the modes ``mode`` (``mode[0]`` the phase, then each arm's
+contact mode and its force-limit law's modes); the guard values (each arm's
+contact ``switch`` and ``normal - crush_limit``, then its law's guards) and the
+outputs (each arm's contact terms, :data:`ffdock._grasp.N_CONTACT_TERMS`, then
+its law's outputs).
+"""
+
+from libc.math cimport cos, sin, isfinite
+
+import numpy as np
+
+from ffdock._grasp cimport ContactLaw, ContactTerms, Face, Geometry, RigidBody, N_CONTACT_TERMS
+from ffdock._impedance cimport ForceLimitLaw, LoopKernel
+
+
+cdef class PaperPath:
+    """The manoeuvre of Eqs 16-19 (MODEL.md section 4): the tips' reference velocities.
+
+    Phase 0 (grasp, ``t < t0``): each tip moves along its squeeze direction at
+    ``A``. Phase 1 (dock): every tip moves at ``(R cos(omega tau), R sin(omega tau))``,
+    ``tau = t - t0``, ``omega = pi / (t_end - t0)``: along a half circle.
+
+    Parameters
+    ----------
+    squeeze : (n_arms, 2) array_like
+        Each tip's squeeze direction (unit, world).
+    A, R : float
+        Grasp and docking speeds, m/s.
+    t0, t_end : float
+        End of the grasp phase, end of the manoeuvre, s.
+    """
+
+    cdef readonly int n_arms
+    cdef readonly double A, R, t0, omega
+    cdef double[:, ::1] squeeze
+
+    def __init__(self, squeeze, *, double A, double R, double t0, double t_end):
+        self.squeeze = np.array(squeeze, dtype=float).reshape(-1, 2)
+        self.n_arms = self.squeeze.shape[0]
+        self.A, self.R, self.t0, self.omega = A, R, t0, np.pi / (t_end - t0)
+
+    cdef void reference(self, double t, int phase, double* v, double* a) noexcept nogil:
+        """Reference velocities ``v`` and accelerations ``a`` of every tip, ``(n_arms 2)``."""
+        cdef int k
+        cdef double c, s
+        if phase == 0:
+            for k in range(self.n_arms):
+                v[2 * k], v[2 * k + 1] = self.A * self.squeeze[k, 0], self.A * self.squeeze[k, 1]
+                a[2 * k] = a[2 * k + 1] = 0.0
+            return
+        c, s = cos(self.omega * (t - self.t0)), sin(self.omega * (t - self.t0))
+        for k in range(self.n_arms):
+            v[2 * k], v[2 * k + 1] = self.R * c, self.R * s
+            a[2 * k], a[2 * k + 1] = -self.R * self.omega * s, self.R * self.omega * c
+
+    def velocity(self, double t, int phase):
+        """Reference tip velocities (m/s) and accelerations (m/s^2), ``(n_arms, 2)`` each."""
+        v, a = np.empty((self.n_arms, 2)), np.empty((self.n_arms, 2))
+        cdef double[:, ::1] vv = v
+        cdef double[:, ::1] aa = a
+        self.reference(t, phase, &vv[0, 0], &aa[0, 0])
+        return v, a
+
+    def position(self, t, tips0):
+        """Reference tip positions ``(N, n_arms, 2)``, m: the integral of :meth:`velocity`
+        from the tips ``tips0`` ``(n_arms, 2)`` at ``t = 0``, at the times ``t`` ``(N,)``."""
+        t = np.asarray(t, dtype=float)
+        grasp = np.minimum(t, self.t0)[:, None, None]
+        out = np.asarray(tips0, dtype=float)[None] + self.A * np.asarray(self.squeeze)[None] * grasp
+        tau = np.maximum(t - self.t0, 0.0)
+        w = self.omega
+        dock = (self.R / w) * np.stack([np.sin(w * tau), 1.0 - np.cos(w * tau)], axis=-1)
+        return out + dock[:, None, :]
+
+
+def _ints(name, values, int n, int low, int high):
+    out = np.ascontiguousarray(values, dtype=np.intc).reshape(-1)
+    if out.shape[0] != n or (n and (out.min() < low or out.max() > high)):
+        raise ValueError(f"DockingKernel: {name} must be {n} offsets in [{low}, {high}]")
+    return out
+
+
+cdef class DockingKernel:
+    """One evaluation of the docking system after its Pinocchio pass (module docstring).
+
+    After :meth:`rhs` or :meth:`observe`, :attr:`guards` and :attr:`outputs` hold
+    the parts' guard values and outputs at that state, for the solver's events
+    and for the run's series.
+    """
+
+    cdef LoopKernel loop
+    cdef tuple faces, contacts, limits
+    cdef RigidBody body
+    cdef PaperPath path
+    cdef readonly int n_arms, size, obj, n_mode
+    cdef int[::1] limit_state, contact_mode, limit_mode, contact_guard, limit_guard
+    cdef int[::1] contact_output, limit_output
+    cdef double[::1] forces, gammas, v_ref, a_ref, scratch
+    cdef readonly object guards, outputs
+    cdef double[::1] _guards, _outputs
+
+    def __init__(self, *, LoopKernel loop, tuple faces, tuple contacts, tuple limits,
+                 RigidBody body, PaperPath path, int size, int obj, int n_mode, limit_state,
+                 contact_mode, limit_mode, contact_guard, limit_guard, int n_guard,
+                 contact_output, limit_output, int n_output):
+        cdef int n = loop.n_arms, k, most_state = 0, most_mode = 0, most_guard = 0, most_out = 0
+        cdef ForceLimitLaw law
+        if loop.d != 2 or not (len(faces) == len(contacts) == len(limits) == n == path.n_arms):
+            raise ValueError("DockingKernel: expected a planar loop and one face, contact law, "
+                             "force-limit law and reference per arm")
+        for k in range(n):
+            if not isinstance(faces[k], Face) or not isinstance(contacts[k], ContactLaw):
+                raise TypeError("DockingKernel: expected Face and ContactLaw objects")
+            law = <ForceLimitLaw?>limits[k]
+            most_state = max(most_state, law.n_state)
+            most_mode, most_guard = max(most_mode, law.n_mode), max(most_guard, law.n_guard)
+            most_out = max(most_out, law.n_output)
+        if not 2 * loop.nv <= obj <= size - 6:
+            raise ValueError("DockingKernel: the object's block lies outside the state")
+        self.loop, self.faces, self.contacts, self.limits = loop, faces, contacts, limits
+        self.body, self.path = body, path
+        self.n_arms, self.size, self.obj, self.n_mode = n, size, obj, n_mode
+        self.limit_state = _ints("limit_state", limit_state, n, 0, size - most_state)
+        self.contact_mode = _ints("contact_mode", contact_mode, n, 1, n_mode - 1)
+        self.limit_mode = _ints("limit_mode", limit_mode, n, 1, n_mode - most_mode)
+        self.contact_guard = _ints("contact_guard", contact_guard, n, 0, n_guard - 2)
+        self.limit_guard = _ints("limit_guard", limit_guard, n, 0, n_guard - most_guard)
+        self.contact_output = _ints("contact_output", contact_output, n, 0,
+                                    n_output - N_CONTACT_TERMS)
+        self.limit_output = _ints("limit_output", limit_output, n, 0, n_output - most_out)
+        self.forces, self.v_ref, self.a_ref = np.zeros(2 * n), np.zeros(2 * n), np.zeros(2 * n)
+        self.gammas, self.scratch = np.zeros(n), np.zeros(max(most_state, 1))
+        self.guards, self.outputs = np.zeros(n_guard), np.zeros(n_output)
+        self._guards, self._outputs = self.guards, self.outputs
+
+    def configuration(self, const double[::1] x, double[::1] q):
+        """Write Pinocchio's ``q`` (nq,) of the robot's state into ``q``: the planar root's
+        angle as (cos, sin), as :func:`ffdock.dynamics.configuration` does."""
+        cdef int j, nv = self.loop.nv
+        if x.shape[0] < nv or q.shape[0] != nv + 1:
+            raise ValueError(f"DockingKernel.configuration: q must have {nv + 1} entries")
+        q[0], q[1], q[2], q[3] = x[0], x[1], cos(x[2]), sin(x[2])
+        for j in range(3, nv):
+            q[j + 1] = x[j]
+
+    cdef int _check(self, const double[::1] x, const int[::1] mode) except -1:
+        if x.shape[0] != self.size or mode.shape[0] != self.n_mode:
+            raise ValueError(f"DockingKernel: x has {x.shape[0]} entries and mode "
+                             f"{mode.shape[0]}, expected {self.size} and {self.n_mode}")
+        return 0
+
+    cdef void _arms(self, const double[::1] x, const int[::1] mode, const double* pos,
+                    const double* vel, double* dx) noexcept:
+        """Each arm's contact and force-limit law: ``forces``, ``gammas``, the guards, the
+        outputs and (where ``dx`` is not NULL) the laws' state rates."""
+        cdef int k, i, o
+        cdef Face face
+        cdef ContactLaw contact
+        cdef ForceLimitLaw law
+        cdef Geometry g
+        cdef ContactTerms c
+        cdef double* rate
+        for k in range(self.n_arms):
+            face = <Face>self.faces[k]
+            contact = <ContactLaw>self.contacts[k]
+            law = <ForceLimitLaw>self.limits[k]
+            face.geometry(&pos[2 * k], &vel[2 * k], &x[self.obj], &g)
+            contact.evaluate(&g, mode[self.contact_mode[k]], &c)
+            self.forces[2 * k], self.forces[2 * k + 1] = c.fx, c.fy
+            o = self.contact_output[k]
+            self._outputs[o], self._outputs[o + 1], self._outputs[o + 2] = c.fx, c.fy, c.normal
+            self._outputs[o + 3], self._outputs[o + 4] = c.tangential, c.compression
+            self._outputs[o + 5], self._outputs[o + 6] = c.compression_rate, c.slip
+            self._outputs[o + 7] = c.switch
+            i = self.contact_guard[k]
+            self._guards[i], self._guards[i + 1] = c.switch, c.normal - contact.crush_limit
+            rate = &dx[self.limit_state[k]] if dx != NULL else &self.scratch[0]
+            self.gammas[k] = law.gain(c.normal, &x[self.limit_state[k]],
+                                      &mode[self.limit_mode[k]], rate,
+                                      &self._guards[self.limit_guard[k]],
+                                      &self._outputs[self.limit_output[k]])
+
+    def rhs(self, double t, const double[::1] x, const int[::1] mode, tuple jacobians):
+        """The state's time derivative (a new array) in ``mode``.
+
+        ``jacobians``: the tips' Jacobians, then their time variations, (6, nv) each,
+        LOCAL_WORLD_ALIGNED, from the Pinocchio pass at ``x`` (``computeAllTerms`` and
+        the frames' placements).
+        """
+        cdef int i, o = self.obj
+        self._check(x, mode)
+        dx = np.zeros(self.size)
+        cdef double[::1] out = dx
+        self.loop.kinematics(x, jacobians)
+        self._arms(x, mode, &self.loop.pos[0], &self.loop.vel[0], &out[0])
+        self.path.reference(t, mode[0], &self.v_ref[0], &self.a_ref[0])
+        self.loop.solve(t, x, &self.v_ref[0], &self.a_ref[0], &self.gammas[0], &self.forces[0],
+                        out)
+        for i in range(3):
+            out[o + i] = x[o + 3 + i]
+        self.body.acceleration(&x[o], self.n_arms, &self.loop.pos[0], &self.forces[0],
+                               &out[o + 3])
+        for i in range(self.size):
+            if not isfinite(out[i]):
+                raise FloatingPointError(f"non-finite state derivative (entry {i})")
+        return dx
+
+    def observe(self, const double[::1] x, const int[::1] mode, const double[:, :] tip_vel):
+        """Only the guards and the outputs at ``x``, from the tips' velocities ``(n_arms, >= 2)``
+        of a Pinocchio pass at ``x`` (forward kinematics and the frames' placements)."""
+        cdef int k
+        self._check(x, mode)
+        if tip_vel.shape[0] != self.n_arms or tip_vel.shape[1] < 2:
+            raise ValueError(f"DockingKernel.observe: tip_vel must be {self.n_arms} x 2")
+        for k in range(self.n_arms):
+            self.loop.vel[2 * k], self.loop.vel[2 * k + 1] = tip_vel[k, 0], tip_vel[k, 1]
+        self.loop.tip_positions()
+        self._arms(x, mode, &self.loop.pos[0], &self.loop.vel[0], NULL)
+
+    def tips(self):
+        """The tips' positions and velocities of the last :meth:`rhs` or :meth:`observe`,
+        ``(n_arms, 2)`` each."""
+        shape = (self.n_arms, 2)
+        return (np.asarray(self.loop.pos).reshape(shape).copy(),
+                np.asarray(self.loop.vel).reshape(shape).copy())

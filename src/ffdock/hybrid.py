@@ -1,0 +1,67 @@
+"""Modes, guards and resets as data: how a part tells the integrator where to stop.
+
+A part of the docking system (:mod:`ffdock.system`) has continuous states, which
+the solver integrates, and discrete modes (in contact or not, force control on
+or off), which are held constant inside a *piece* of integration so that the
+right-hand side is smooth there. The part's compiled kernel writes *guard
+values*, continuous functions of the state; the part declares here what each one
+means:
+
+- a :class:`Switch` toggles one of the part's modes where its guard crosses zero
+  (rising: on, falling: off), may reset some of the part's states to zero when
+  it turns the mode off, and names the events it logs;
+- a :class:`Watch` only logs an event where its guard rises through zero, and
+  does not stop the integration.
+
+:func:`ffdock.simulate.simulate` reads these and nothing else about the parts.
+Indices are local to the part: its guard values, its modes, its states.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["SWITCH_HYSTERESIS", "Switch", "Watch"]
+
+#: How far (in the guard's units, N for every guard ffdock ships) a guard must pass
+#: zero to toggle its mode: well above the round-off of the contact and force functions
+#: (about 1e-14 N for the paper's robot), far below anything physical (it delays a
+#: switch by 1e-9 N over the function's rate). A piece starts on the zero of the guard
+#: that began it, and round-off there must not switch the mode straight back.
+SWITCH_HYSTERESIS = 1e-9
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Switch:
+    """A guard that toggles one of its part's modes where it crosses zero.
+
+    The mode turns on where the guard rises through ``+SWITCH_HYSTERESIS`` and
+    off where it falls through ``-SWITCH_HYSTERESIS``; at ``t = 0`` it is on
+    where the guard is at least ``-SWITCH_HYSTERESIS`` (a tip touching with zero
+    force counts as in contact).
+    """
+
+    guard: int
+    """Which of the part's guard values."""
+    mode: int
+    """Which of the part's modes it toggles."""
+    on: str
+    """Event logged when the mode turns on."""
+    off: str
+    """Event logged when the mode turns off."""
+    reset: tuple[int, ...] = ()
+    """The part's states set to zero when the mode turns off."""
+    engages: bool = False
+    """Turning the mode on means the arm's grasp is made (force control has begun)."""
+    off_engaged: str = ""
+    """Event logged instead of ``off`` on an arm whose grasp was made (e.g. ``grasp_lost``)."""
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Watch:
+    """A guard whose rise through zero is logged as an event; the integration goes on."""
+
+    guard: int
+    """Which of the part's guard values."""
+    event: str
+    """Event logged where it rises through zero."""

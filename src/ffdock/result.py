@@ -1,0 +1,349 @@
+"""A run's result: its series, sampled from the parts, its summary figures and its files.
+
+:func:`collect` turns what :func:`ffdock.simulate.simulate` integrated (the
+states on the sample grid and the modes they were in) into a :class:`Result`:
+per sample, one Pinocchio pass for the tips and the robot's momentum and the
+compiled parts' outputs (:meth:`ffdock.system.DockingSystem.observe`), so every
+series is the parts' own law at that sample. Arrays are time-major and read-only.
+
+What is derived from the parts (:data:`ffdock.system.DockingSystem.parts`):
+:attr:`Result.series` holds every per-arm output of every part as
+``"<part>.<output>"`` (e.g. ``"contact.normal"``, ``"force_limit.gamma"``),
+``(N, n_arms)``; the columns of ``trajectory.csv`` (:func:`csv_columns`) and the
+per-arm figures of :meth:`Result.summary` follow the arms and their labels.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from .grasp import Face, object_momentum
+from .io import atomic_write_bytes, atomic_write_text
+from .scenario import Scenario, scenario_to_dict
+from .system import PHASES, DockingSystem
+
+__all__ = ["SERIES", "Event", "Result", "collect", "csv_columns"]
+
+#: The time-major arrays of a :class:`Result` besides its :attr:`~Result.series`, as
+#: ``trajectory.npz`` stores them.
+SERIES = (
+    "t", "phase", "state", "q", "base", "tip", "tip_ref", "force", "tangential",
+    "compression", "gamma", "obj", "momentum", "momentum_object",
+)  # fmt: skip
+
+
+class Event(NamedTuple):
+    """Something that happened during a run."""
+
+    t: float
+    """Simulated time, s."""
+    kind: str
+    """What the part that logged it names it: ``force_control_on``/``_off`` (the paper's
+    force-limit law: F crosses F_lim), ``contact_on``/``contact_lost``, ``grasp_lost``
+    (contact lost after the arm's grasp was made), ``crush`` (F above the crush limit),
+    ``phase_dock`` (t0)."""
+    arm: str
+    """Tip frame name, or ``""`` for the whole system."""
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Result:
+    """A run, sampled every ``scenario.solver.sample_dt`` (time-major arrays, read-only).
+
+    Arms are indexed as ``tips`` (the scenario's order). All quantities are SI,
+    world frame, angles in radians.
+    """
+
+    scenario: Scenario
+    tips: tuple[str, ...]
+    """The arms' tip frames."""
+    labels: tuple[str, ...]
+    """The arms' short names in column names."""
+    urdf: str
+    """The robot's URDF."""
+    t: np.ndarray
+    """(N,) sample times, s."""
+    phase: np.ndarray
+    """(N,) the manoeuvre's phase, ``"grasp"`` or ``"dock"``."""
+    state: np.ndarray
+    """(N, n_state) full state, laid out as :attr:`ffdock.system.DockingSystem.parts`."""
+    q: np.ndarray
+    """(N, nq) Pinocchio configurations of the robot."""
+    base: np.ndarray
+    """(N, 3) base pose (X_CM, Y_CM, phi)."""
+    tip: np.ndarray
+    """(N, n_arms, 2) actual tip positions [sample, arm, xy]."""
+    tip_ref: np.ndarray
+    """(N, n_arms, 2) reference tip positions."""
+    force: np.ndarray
+    """(N, n_arms) normal (gripping) force magnitudes, N."""
+    tangential: np.ndarray
+    """(N, n_arms) pad forces along the face tangent, N."""
+    compression: np.ndarray
+    """(N, n_arms) compression, m (negative: tip off the face)."""
+    gamma: np.ndarray
+    """(N, n_arms) foundation compensation gain set by the force-limit law (Eq 14)."""
+    obj: np.ndarray
+    """(N, 3) object pose."""
+    momentum: np.ndarray
+    """(N, 3) total p_x, p_y (kg m/s) and L_z about the world origin (kg m^2/s), robot + object."""
+    momentum_object: np.ndarray
+    """(N, 3) the object's own p_x, p_y, L_z."""
+    series: Mapping[str, np.ndarray] = field(default_factory=dict)
+    """Every per-arm output of every part, ``"<part>.<output>"`` -> (N, n_arms)."""
+    faces: tuple[Face, ...]
+    """The face each arm presses, in the object's frame."""
+    F_lim: float
+    """Force limit, N."""
+    events: tuple[Event, ...]
+    status: str
+    """``"ok"`` or ``"failed"``."""
+    message: str = ""
+    """Why the run failed (empty if it did not)."""
+    t_fail: float | None = None
+    nfev: int = 0
+    """Right-hand-side evaluations by the solver."""
+    n_pieces: int = 0
+    wall_time_s: float = 0.0
+    """Wall time spent in :func:`ffdock.simulate.simulate`, s."""
+
+    @property
+    def obj_width(self) -> float:
+        """Uncompressed width of the object along its x-axis, m: the first two faces' offsets."""
+        return float(self.faces[0].offset + self.faces[1].offset)
+
+    @property
+    def friction_ratio(self) -> np.ndarray:
+        """(N, n_arms) |F_t| / F, the friction coefficient a friction grasp would need (nan without force)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.force > 0, np.abs(self.tangential) / self.force, np.nan)
+
+    def tracking_error(self) -> np.ndarray:
+        """(N, n_arms) distance between actual and reference tip, m."""
+        return np.linalg.norm(self.tip - self.tip_ref, axis=-1)
+
+    def momentum_drift(self) -> dict[str, float]:
+        """Largest change of total momentum, absolute and relative to what the object carried."""
+        d = np.abs(self.momentum - self.momentum[0])
+        p_scale = max(float(np.linalg.norm(self.momentum_object[:, :2], axis=1).max()), 1e-300)
+        l_scale = max(float(np.abs(self.momentum_object[:, 2]).max()), 1e-300)
+        lin = float(np.linalg.norm(self.momentum[:, :2] - self.momentum[0, :2], axis=1).max())
+        return {
+            "linear_abs": lin,
+            "angular_abs": float(d[:, 2].max()),
+            "linear_rel": lin / p_scale,
+            "angular_rel": float(d[:, 2].max()) / l_scale,
+        }
+
+    def first_time_at_F_lim(self) -> dict[str, float | None]:
+        """When each arm's normal force first reached F_lim, s (None: never).
+
+        The earlier of the first sample at or above F_lim and the arm's first
+        ``force_control_on`` event (which the solver locates between samples).
+        """
+        out = {}
+        for k, name in enumerate(self.tips):
+            hit = np.nonzero(self.force[:, k] >= self.F_lim)[0]
+            known = [e.t for e in self.events if e.kind == "force_control_on" and e.arm == name]
+            if hit.size:
+                known.append(float(self.t[hit[0]]))
+            out[name] = min(known) if known else None
+        return out
+
+    def summary(self) -> dict:
+        """Headline figures of the run (what ``summary.json`` holds), per arm by tip name."""
+        dock = self.phase == "dock"
+        docking_force = {}
+        for k, name in enumerate(self.tips):
+            f = self.force[dock, k]
+            docking_force[name] = (
+                {"min": float(f.min()), "max": float(f.max()), "mean": float(f.mean())}
+                if f.size
+                else None
+            )
+        err = self.tracking_error()
+        tracking = {
+            ph: {
+                name: (float(err[self.phase == ph, k].max()) if np.any(self.phase == ph) else None)
+                for k, name in enumerate(self.tips)
+            }
+            for ph in PHASES
+        }
+        kinds = {e.kind for e in self.events}
+        turn = float(self.base[-1, 2] - self.base[0, 2]) if self.t.size else 0.0
+        return {
+            "scenario": self.scenario.name,
+            "status": self.status,
+            "t_fail": self.t_fail,
+            "reason": self.message,
+            "t_end": float(self.t[-1]) if self.t.size else 0.0,
+            "F_lim": self.F_lim,
+            "first_time_at_F_lim": self.first_time_at_F_lim(),
+            "docking_force": docking_force,
+            "max_tracking_error": tracking,
+            "base_rotation_end_rad": turn,
+            "base_rotation_end_deg": math.degrees(turn),
+            "momentum_drift": self.momentum_drift() if self.t.size else None,
+            "grasp_lost": "grasp_lost" in kinds,
+            "crushed": "crush" in kinds,
+            "events": [{"t": e.t, "kind": e.kind, "arm": e.arm} for e in self.events],
+            "n_pieces": self.n_pieces,
+            "nfev": self.nfev,
+            "wall_time_s": self.wall_time_s,
+        }
+
+    def save(self, directory: str | Path) -> dict[str, Path]:
+        """Write ``trajectory.csv``, ``trajectory.npz`` and ``summary.json`` atomically.
+
+        Returns the paths written, by name.
+        """
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        columns = csv_columns(self.labels)
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow([name for name, _ in columns])
+        values = [get(self) for _, get in columns]
+        for i in range(self.t.size):
+            writer.writerow([v[i] if v.dtype.kind == "U" else repr(float(v[i])) for v in values])
+        paths = {
+            "csv": directory / "trajectory.csv",
+            "npz": directory / "trajectory.npz",
+            "summary": directory / "summary.json",
+        }
+        atomic_write_text(paths["csv"], buf.getvalue())
+        npz = io.BytesIO()
+        arrays = {name: getattr(self, name) for name in SERIES}
+        np.savez_compressed(
+            npz, columns=np.array([name for name, _ in columns]), **arrays, **self.series
+        )
+        atomic_write_bytes(paths["npz"], npz.getvalue())
+        summary = self.summary()
+        summary["scenario_values"] = scenario_to_dict(self.scenario)
+        atomic_write_text(
+            paths["summary"],
+            json.dumps(summary, indent=2, allow_nan=False, default=_json_default) + "\n",
+        )
+        return paths
+
+
+def csv_columns(labels: tuple[str, ...]) -> list[tuple[str, Callable[[Result], np.ndarray]]]:
+    """The columns of ``trajectory.csv`` for arms with these labels: (name, series of a Result).
+
+    ``t, phase``; per arm its reference and actual tip ``x_ref_<a>, y_ref_<a>, x_<a>,
+    y_<a>``; the arms' normal forces ``F_<a>`` (contact law); their gains
+    ``gamma_<a>`` (force-limit law); the base pose ``base_x, base_y, base_phi``; the
+    object's ``obj_x, obj_y, obj_phi``; the total momentum ``p_x, p_y, L_z``. For the
+    paper's two arms labelled R and L: 23 columns.
+    """
+
+    def col(name: str, k: int, j: int | None = None):
+        if j is None:
+            return lambda r: getattr(r, name)[:, k]
+        return lambda r: getattr(r, name)[:, k, j]
+
+    columns = [("t", lambda r: r.t), ("phase", lambda r: r.phase)]
+    for k, a in enumerate(labels):
+        columns += [
+            (f"x_ref_{a}", col("tip_ref", k, 0)),
+            (f"y_ref_{a}", col("tip_ref", k, 1)),
+            (f"x_{a}", col("tip", k, 0)),
+            (f"y_{a}", col("tip", k, 1)),
+        ]
+    columns += [(f"F_{a}", col("force", k)) for k, a in enumerate(labels)]
+    columns += [(f"gamma_{a}", col("gamma", k)) for k, a in enumerate(labels)]
+    for group, names in (("base", ("base_x", "base_y", "base_phi")),
+                         ("obj", ("obj_x", "obj_y", "obj_phi")),
+                         ("momentum", ("p_x", "p_y", "L_z"))):  # fmt: skip
+        columns += [(name, col(group, j)) for j, name in enumerate(names)]
+    return columns
+
+
+def _json_default(obj):
+    if isinstance(obj, np.floating | np.integer):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def collect(
+    system: DockingSystem,
+    t: np.ndarray,
+    X: np.ndarray,
+    modes: list[np.ndarray],
+    *,
+    events: tuple[Event, ...],
+    status: str,
+    message: str = "",
+    t_fail: float | None = None,
+    nfev: int = 0,
+    n_pieces: int = 0,
+    wall_time_s: float = 0.0,
+) -> Result:
+    """The :class:`Result` of the samples ``X`` (N, n_state) at times ``t`` in ``modes`` (one per sample)."""
+    sc, robot, n = system.scenario, system.robot, t.size
+    samples = [system.observe(float(t[i]), X[i], modes[i]) for i in range(n)]
+    outputs = np.array([s["outputs"] for s in samples]).reshape(n, system.n_outputs)
+    series = {}
+    for part in system.parts:
+        if part.arm is None:
+            continue
+        for j, name in enumerate(part.output_names):
+            key = f"{part.kind}.{name}"
+            series.setdefault(key, np.empty((n, system.n_arms)))[:, part.arm] = outputs[
+                :, part.outputs.start + j
+            ]
+    series = {key: _frozen(value) for key, value in series.items()}
+    robot_states = system.part("robot").states.start
+    obj = system.part("object").states
+    qm = X[:, robot_states : robot_states + robot.nv]
+    q = system.loop.configuration(qm)
+    pose, twist = X[:, obj.start : obj.start + 3], X[:, obj.start + 3 : obj.start + 6]
+    mom_obj = object_momentum(sc.object, pose, twist)
+    mom_robot = np.array([s["momentum"] for s in samples]).reshape(n, 3)
+    tip = np.array([s["tip"] for s in samples]).reshape(n, system.n_arms, 2)
+    phase = np.array([PHASES[int(m[0])] for m in modes], dtype="<U5")
+    return Result(
+        scenario=sc,
+        tips=robot.tips,
+        labels=tuple(system.labels),
+        urdf=robot.source,
+        t=_frozen(t),
+        phase=_frozen(phase),
+        state=_frozen(X),
+        q=_frozen(q),
+        base=_frozen(qm[:, :3]),
+        tip=_frozen(tip),
+        tip_ref=_frozen(system.reference_position(t)),
+        force=series["contact.normal"],
+        tangential=series["contact.tangential"],
+        compression=series["contact.compression"],
+        gamma=series["force_limit.gamma"],
+        obj=_frozen(pose),
+        momentum=_frozen(mom_robot + mom_obj),
+        momentum_object=_frozen(mom_obj),
+        series=series,
+        faces=system.faces,
+        F_lim=sc.force_limit.F_lim,
+        events=events,
+        status=status,
+        message=message,
+        t_fail=t_fail,
+        nfev=nfev,
+        n_pieces=n_pieces,
+        wall_time_s=wall_time_s,
+    )

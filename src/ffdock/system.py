@@ -1,0 +1,397 @@
+"""The docking system assembled from its parts, and the layouts its parts imply.
+
+A :class:`DockingSystem` is built from a :class:`~ffdock.scenario.Scenario`:
+
+- the **robot**, any URDF with a planar root; its arms are the scenario's tip
+  frames, in order (``robot.tips``), each with a short label (``robot.labels``);
+- per arm: its **controller** (the impedance controller with its virtual
+  foundation, :mod:`ffdock.impedance`), its **force-limit law**
+  (``[force_limit] law``) and its **contact law** (``[contact] law``,
+  :mod:`ffdock.grasp`) on the face of the object it presses;
+- the **object**.
+
+Each part owns its parameters, its block of the state, its modes, its guards
+(with what they switch, :mod:`ffdock.hybrid`) and its output series. The state
+layout, the modes, the guards and the outputs are derived here from the list of
+parts, in one order: the robot, then arm by arm its controller, force-limit law
+and contact, then the object. The part's compiled kernels are composed by
+:class:`ffdock._system.DockingKernel`, which runs the right-hand side.
+
+The grasp geometry at ``t = 0`` (MODEL.md section 2, for any number of arms):
+the object is at rest, centred at the centroid of the tips, its x-axis along
+the outward normal of the first arm's face; each arm presses a flat face whose
+outward normal points from the centre to that arm's tip and whose plane passes
+through the tip, so that every tip touches its face with zero force. Each
+arm's grasp normal (``P = n n^T`` of the controller) and squeeze direction is
+the opposite of its face's normal at ``t = 0``, fixed in the world. For two
+arms this is the paper's object: midway between the tips, its x-axis along the
+line joining them, its width the tips' distance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import dynamics as dy
+from ._ext import load
+from .errors import InputError
+from .grasp import CONTACT_OUTPUTS, Face
+from .hybrid import SWITCH_HYSTERESIS
+from .impedance import ClosedLoop
+from .scenario import Scenario
+
+_system = load("_system")
+
+__all__ = ["PHASES", "DockingSystem", "Guard", "Part"]
+
+#: The manoeuvre's phases (Eqs 16-19), by the value of mode 0.
+PHASES = ("grasp", "dock")
+
+#: The object's block of the state: pose (x, y, phi), then its rate.
+OBJECT_STATES = ("x", "y", "phi", "x_dot", "y_dot", "phi_dot")
+
+#: Right-hand sides whose guard values a DockingSystem keeps: a step's end and the dense
+#: output's three evaluations, which the solver's events at that step's end read.
+_CACHE_SIZE = 4
+
+
+@dataclass(frozen=True, slots=True)
+class Part:
+    """One part of the docking system: its parameters and the blocks it owns (global indices).
+
+    ``states``, ``modes``, ``guards`` and ``outputs`` are slices of the state
+    vector, of the mode vector, of the kernel's guard values and of its outputs.
+    """
+
+    kind: str
+    """``"robot"``, ``"controller"``, ``"force_limit"``, ``"contact"`` or ``"object"``."""
+    arm: int | None
+    """Which arm (index into the tips), None for the robot and the object."""
+    params: object
+    """Its parameters (a dataclass of :mod:`ffdock.scenario`, :mod:`ffdock.grasp` or
+    :mod:`ffdock.impedance`), or the robot."""
+    states: slice
+    state_names: tuple[str, ...]
+    modes: slice
+    mode_names: tuple[str, ...]
+    guards: slice
+    guard_names: tuple[str, ...]
+    outputs: slice
+    output_names: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Guard:
+    """A part's :class:`~ffdock.hybrid.Switch` or :class:`~ffdock.hybrid.Watch` at global indices."""
+
+    index: int
+    """Position in the kernel's guard values."""
+    arm: int
+    """The arm whose part declared it."""
+    mode: int | None
+    """The mode it toggles (a switch), or None (a watch: logged, the integration goes on)."""
+    on: str
+    """Event when the mode turns on (a watch: when it rises through zero)."""
+    off: str = ""
+    """Event when the mode turns off."""
+    off_engaged: str = ""
+    """Event instead of ``off`` once the arm's grasp is made."""
+    reset: tuple[int, ...] = ()
+    """States set to zero when the mode turns off."""
+    engages: bool = False
+    """Turning the mode on makes the arm's grasp."""
+
+
+class _Layout:
+    """Blocks appended part by part: the state, the modes, the guard values, the outputs."""
+
+    def __init__(self) -> None:
+        self.size = {"states": 0, "modes": 1, "guards": 0, "outputs": 0}  # mode 0: the phase
+        self.parts: list[Part] = []
+
+    def add(self, kind, arm, params, *, states=(), modes=(), guards=(), outputs=()) -> Part:
+        blocks = {"states": states, "modes": modes, "guards": guards, "outputs": outputs}
+        spans = {}
+        for name, names in blocks.items():
+            start = self.size[name]
+            self.size[name] = start + len(names)
+            spans[name] = slice(start, start + len(names))
+        part = Part(
+            kind, arm, params, spans["states"], tuple(states), spans["modes"], tuple(modes),
+            spans["guards"], tuple(guards), spans["outputs"], tuple(outputs),
+        )  # fmt: skip
+        self.parts.append(part)
+        return part
+
+
+class DockingSystem:
+    """The docking system of one scenario, from its parts (module docstring).
+
+    Owns its Pinocchio data (through its :class:`~ffdock.impedance.ClosedLoop`).
+    Build one per simulation; :func:`ffdock.simulate.simulate` does.
+
+    Attributes
+    ----------
+    robot : Robot
+    labels : tuple of str
+        Each arm's short name (column names).
+    parts : tuple of Part
+        In layout order.
+    guard_list : tuple of Guard
+        Every part's switches and watches.
+    faces : tuple of Face
+        The face each arm presses, in the object's frame.
+    tip0 : numpy.ndarray
+        The tips at ``t = 0``, (n_arms, 2), m.
+    squeeze : numpy.ndarray
+        Each arm's squeeze direction and grasp normal, (n_arms, 2), world.
+    size, n_modes : int
+        Sizes of the state and of the mode vector.
+    """
+
+    def __init__(self, scenario: Scenario):
+        self.scenario = sc = scenario
+        self.robot = robot = dy.load_robot(sc.robot.urdf or None, tips=sc.robot.tips or None)
+        if robot.task_dim != 2:
+            raise InputError("robot.urdf", "is not a planar robot", "expected a planar root joint")
+        self.labels = sc.robot.labels or robot.tips
+        self.n_arms = n = len(robot.tips)
+        if n < 2:
+            raise InputError(
+                "robot.tips",
+                f"got {list(robot.tips)}",
+                "expected at least two tips: a grasp needs faces of the object on two sides",
+            )
+        self.q0 = self._initial_configuration()
+        data = robot.data()
+        self.tip0 = np.array([dy.tip_position(robot, data, self.q0, tip) for tip in robot.tips])
+        self.obj0, self.faces, self.squeeze = _grasp_geometry(self.tip0, robot.tips)
+        layout, fl, cp = _Layout(), sc.force_limit, sc.contact
+        nv, nf, d = robot.nv, 3, 2
+        layout.add(
+            "robot", None, robot, states=_robot_states(robot, "q") + _robot_states(robot, "v")
+        )
+        for k in range(n):
+            layout.add("controller", k, sc.controller, states=_controller_states(nf, d))
+            layout.add(
+                "force_limit", k, fl, states=fl.STATES, modes=fl.MODES, guards=fl.GUARDS,
+                outputs=fl.OUTPUTS,
+            )  # fmt: skip
+            layout.add("contact", k, cp, modes=cp.MODES, guards=cp.GUARDS, outputs=CONTACT_OUTPUTS)
+        layout.add("object", None, sc.object, states=OBJECT_STATES)
+        self.parts = tuple(layout.parts)
+        self.size, self.n_modes = layout.size["states"], layout.size["modes"]
+        self.n_guards, self.n_outputs = layout.size["guards"], layout.size["outputs"]
+        self.guard_list = tuple(g for part in self.parts for g in _guards(part))
+        self.loop = ClosedLoop(
+            robot, sc.controller, sc.foundation, normals=self.squeeze,
+            offsets=[p.states.start for p in self.parts_of("controller")], size=self.size,
+        )  # fmt: skip
+        tr = sc.trajectory
+        self.path = _system.PaperPath(self.squeeze, A=tr.A, R=tr.R, t0=tr.t0, t_end=tr.t_end)
+        limits, contacts = self.parts_of("force_limit"), self.parts_of("contact")
+        self.kernel = _system.DockingKernel(
+            loop=self.loop.kernel,
+            faces=self.faces,
+            contacts=tuple(cp.kernel() for _ in range(n)),
+            limits=tuple(fl.kernel() for _ in range(n)),
+            body=sc.object.kernel(),
+            path=self.path,
+            size=self.size,
+            obj=self.part("object").states.start,
+            n_mode=self.n_modes,
+            limit_state=[p.states.start for p in limits],
+            contact_mode=[p.modes.start for p in contacts],
+            limit_mode=[p.modes.start for p in limits],
+            contact_guard=[p.guards.start for p in contacts],
+            limit_guard=[p.guards.start for p in limits],
+            n_guard=self.n_guards,
+            contact_output=[p.outputs.start for p in contacts],
+            limit_output=[p.outputs.start for p in limits],
+            n_output=self.n_outputs,
+        )
+        self._pass = self.loop.pinocchio
+        self._q = np.zeros(robot.nq)
+        self._v = slice(nv, 2 * nv)
+        self.nfev = 0
+        # The guard values of the last _CACHE_SIZE right-hand sides, a ring (see guard_values).
+        self._recent: list[tuple] = [(None, None, None, None)] * _CACHE_SIZE
+        self._recent_next = 0
+
+    # ------------------------------------------------------------------ parts
+    def parts_of(self, kind: str) -> tuple[Part, ...]:
+        """The parts of one kind, in arm order."""
+        return tuple(p for p in self.parts if p.kind == kind)
+
+    def part(self, kind: str, arm: int | None = None) -> Part:
+        """The part of ``kind`` (of arm ``arm``)."""
+        (found,) = [p for p in self.parts if p.kind == kind and p.arm == arm]
+        return found
+
+    def mode_index(self, kind: str, arm: int, name: str) -> int:
+        """Where mode ``name`` of arm ``arm``'s part ``kind`` sits in the mode vector."""
+        part = self.part(kind, arm)
+        return part.modes.start + part.mode_names.index(name)
+
+    # ------------------------------------------------------------------ set-up
+    def _initial_configuration(self) -> np.ndarray:
+        ini, robot = self.scenario.initial, self.robot
+        joints = dict(ini.joints_deg)
+        if set(joints) != set(robot.joint_names):
+            raise InputError(
+                "initial.joints_deg",
+                f"names {sorted(joints)}",
+                f"expected exactly the robot's joints {sorted(robot.joint_names)}",
+            )
+        return dy.q_from_paper(
+            robot,
+            (ini.base_x, ini.base_y, math.radians(ini.base_phi_deg)),
+            {k: math.radians(v) for k, v in joints.items()},
+        )
+
+    def initial_state(self) -> np.ndarray:
+        """State at t = 0: everything at rest, the object where the grasp geometry puts it."""
+        x = np.zeros(self.size)
+        robot = self.part("robot").states
+        x[robot.start : robot.start + self.robot.nv] = dy.minimal_coordinates(self.robot, self.q0)
+        obj = self.part("object").states
+        x[obj.start : obj.start + 3] = self.obj0
+        return x
+
+    def initial_mode(self, x: np.ndarray) -> np.ndarray:
+        """Modes at t = 0 (phase 0): each switch on where its guard is at least -SWITCH_HYSTERESIS.
+
+        Decided part by part in layout order (a contact before the force-limit law
+        that reads its force); a tip touching with zero force counts as in contact.
+        """
+        mode = np.zeros(self.n_modes, dtype=np.intc)
+        for guard in self.guard_list:
+            if guard.mode is not None:
+                values = self.observe(0.0, x, mode)["guards"]
+                mode[guard.mode] = int(values[guard.index] >= -SWITCH_HYSTERESIS)
+        return mode
+
+    # ------------------------------------------------------------------ references
+    def reference(self, t: float, phase: int) -> tuple[np.ndarray, np.ndarray]:
+        """Reference tip velocities (n_arms, 2) m/s and accelerations (n_arms, 2) m/s^2 (Eqs 16-19)."""
+        return self.path.velocity(t, phase)
+
+    def reference_position(self, t: np.ndarray) -> np.ndarray:
+        """Reference tip positions (N, n_arms, 2) m: the integral of :meth:`reference`."""
+        return self.path.position(t, self.tip0)
+
+    # ------------------------------------------------------------------ evaluation
+    def rhs(self, t: float, x: np.ndarray, mode: np.ndarray) -> np.ndarray:
+        """Time derivative of the whole state with the modes held (counted in ``nfev``).
+
+        One Pinocchio pass at ``x`` (:meth:`ffdock.dynamics.RobotPass.dynamics`), then
+        the compiled parts (:class:`ffdock._system.DockingKernel`). ``mode`` is an
+        integer array of ``n_modes`` (``np.intc``).
+        """
+        self.nfev += 1
+        kernel, q = self.kernel, self._q
+        kernel.configuration(x, q)
+        dx = kernel.rhs(t, x, mode, self._pass.dynamics(q, x[self._v]))
+        i = self._recent_next
+        self._recent[i] = (x, t, mode, kernel.guards.copy())  # holding x keeps its id unique
+        self._recent_next = (i + 1) % _CACHE_SIZE
+        return dx
+
+    def guard_values(self, t: float, x: np.ndarray, mode: np.ndarray) -> np.ndarray:
+        """The parts' guard values at ``(t, x)`` in ``mode``, for the solver's events.
+
+        The solver calls the event functions at the end of every step, on the
+        array it evaluated the right-hand side on before the three evaluations of
+        DOP853's dense output: those come from the last right-hand sides (``x`` by
+        identity, and ``t``, ``mode``). Other states (the solver's while it
+        locates an event) take :meth:`observe`.
+        """
+        for entry in self._recent:
+            if entry[0] is x and entry[1] == t and entry[2] is mode:
+                return entry[3]
+        return self.observe(t, x, mode)["guards"]
+
+    def observe(self, t: float, x: np.ndarray, mode: np.ndarray) -> dict[str, np.ndarray]:
+        """What the parts show at ``(t, x)`` in ``mode``, without the closed loop's solve.
+
+        One Pinocchio pass for the forward kinematics, the centre of mass and the
+        momentum, then the compiled contacts and force-limit laws.
+
+        Returns
+        -------
+        dict
+            ``tip`` and ``tip_vel`` (n_arms, 2), ``momentum`` (3,) the robot's
+            ``(p_x, p_y, L_z)`` about the world origin, ``guards`` (n_guards,) and
+            ``outputs`` (n_outputs,) (copies).
+        """
+        q, v = self._q, x[self._v]
+        self.kernel.configuration(x, q)
+        tip_vel, p, L = self._pass.kinematics(q, v)
+        self.kernel.observe(x, mode, tip_vel)
+        return {
+            "tip": np.array([tip[:2] for tip in self._pass.tips]),
+            "tip_vel": tip_vel[:, :2],
+            "momentum": np.array([p[0], p[1], L[2]]),
+            "guards": self.kernel.guards.copy(),
+            "outputs": self.kernel.outputs.copy(),
+        }
+
+
+def _robot_states(robot: dy.Robot, prefix: str) -> tuple[str, ...]:
+    base = ("x", "y", "phi") if robot.root == "planar" else ("x",)
+    return tuple(f"{prefix}_{name}" for name in (*base, *robot.joint_names))
+
+
+def _controller_states(nf: int, d: int) -> tuple[str, ...]:
+    axes = ("x", "y", "phi")[:nf]
+    return (
+        *(f"q_f_{a}" for a in axes),
+        *(f"q_f_dot_{a}" for a in axes),
+        *(f"z_{a}" for a in ("x", "y")[:d]),
+    )
+
+
+def _guards(part: Part) -> list[Guard]:
+    """A part's switches and watches at the system's indices."""
+    params, out = part.params, []
+    for s in getattr(params, "SWITCHES", ()):
+        out.append(
+            Guard(
+                index=part.guards.start + s.guard,
+                arm=part.arm,
+                mode=part.modes.start + s.mode,
+                on=s.on,
+                off=s.off,
+                off_engaged=s.off_engaged,
+                reset=tuple(part.states.start + i for i in s.reset),
+                engages=s.engages,
+            )
+        )
+    for w in getattr(params, "WATCHES", ()):
+        out.append(Guard(index=part.guards.start + w.guard, arm=part.arm, mode=None, on=w.event))
+    return out
+
+
+def _grasp_geometry(tips: np.ndarray, names: tuple[str, ...]):
+    """The object's pose at t = 0, the faces in its frame and the squeeze directions (module docstring)."""
+    centre = tips.mean(axis=0)
+    arms = tips - centre
+    reach = np.linalg.norm(arms, axis=1)
+    for name, r in zip(names, reach, strict=True):
+        if r < 1e-6:
+            raise InputError(
+                "initial.joints_deg",
+                f"puts tip {name!r} at the centre of the tips",
+                "expected the tips apart, each touching its own face of the object",
+            )
+    normals = arms / reach[:, None]
+    phi = math.atan2(normals[0, 1], normals[0, 0])
+    c, s = math.cos(phi), math.sin(phi)
+    faces = tuple(
+        Face((c * nx + s * ny, -s * nx + c * ny), float(r))
+        for (nx, ny), r in zip(normals, reach, strict=True)
+    )
+    return np.array([centre[0], centre[1], phi]), faces, -normals

@@ -1,0 +1,462 @@
+"""ffdock.system: the docking system's right-hand side against an independent oracle, and its layout.
+
+The oracle (:func:`oracle_rhs`) is written here from the equations, not from
+ffdock's code: Pinocchio's M, h and the tips' Jacobians (``pinocchio`` called
+directly), the contact laws typed from MODEL.md section 2 (and Hunt and
+Crossley's), Eqs 14-15, Eqs 16-19, Eqs 12-13 for the foundation, and the closed
+loop of MODEL.md section 3 assembled as one (nv + n_arms (nf + d))-square system
+and solved whole by LU. The simulator eliminates the robot's rows by a Cholesky
+factorisation of M and solves the efforts' Schur complement (ffdock._impedance):
+two backward-stable solves of one system, so they agree to round-off times its
+condition number, not bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import itertools
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.integrate import solve_ivp
+
+import ffdock
+from ffdock import dynamics as dy
+from ffdock.hybrid import SWITCH_HYSTERESIS
+from ffdock.result import csv_columns
+from ffdock.scenario import RobotSpec, load_scenario
+from ffdock.simulate import simulate
+from ffdock.system import DockingSystem
+
+ROOT = Path(__file__).resolve().parents[1]
+EPS = np.finfo(float).eps
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+#: Two backward-stable solves of one linear system differ by about eps times its condition
+#: number (infinity norm, relative to the solution's size); this many times that, for the
+#: sums of up to nv + 10 rounded terms on each side.
+ROUNDING = 100.0
+
+
+def rot(angle):
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def cross(a, b):
+    return a[0] * b[1] - a[1] * b[0]
+
+
+# --------------------------------------------------------------------------- the oracle
+
+
+def normal_law(contact, delta, delta_dot):
+    """The normal force (N) of the scenario's contact law, typed (MODEL.md section 2)."""
+    if contact.law == "paper":  # F = max(0, K_g delta + R_g delta_dot)
+        return max(0.0, contact.K_g * delta + contact.R_g * delta_dot)
+    # Hunt and Crossley: F = max(0, K delta^n + lambda delta^n delta_dot), sign-continued.
+    a = abs(delta) ** contact.n
+    return max(0.0, math.copysign(contact.K * a, delta) + contact.lam * a * delta_dot)
+
+
+def tip_kinematics(system, x):
+    """Pinocchio at x: M, h, the tips' positions, Jacobians and their time variation (LWA, v)."""
+    robot = system.robot
+    model, data, nv = robot.model, robot.model.createData(), robot.nv
+    q, v = dy.configuration(robot, x[:nv]), x[nv : 2 * nv]
+    pin.computeAllTerms(model, data, q, v)
+    pin.updateFramePlacements(model, data)
+    M = np.triu(data.M) + np.triu(data.M, 1).T
+    J = [pin.getFrameJacobian(model, data, f, LWA)[:2] for f in robot.tip_frames]
+    dJ = [pin.getFrameJacobianTimeVariation(model, data, f, LWA)[:2] for f in robot.tip_frames]
+    tips = [data.oMf[f].translation[:2].copy() for f in robot.tip_frames]
+    return M, data.nle.copy(), tips, J, dJ, data.oMi[1].translation[:2].copy()
+
+
+def oracle_rhs(system, t, x, mode):
+    """The state derivative from the equations (module docstring), and the closed loop's matrix."""
+    sc, robot, n = system.scenario, system.robot, system.n_arms
+    nv, nb, nf, d = robot.nv, robot.nb, 3, 2
+    M, h, tips, J, dJ, base = tip_kinematics(system, x)
+    v = x[nv : 2 * nv]
+    obj = system.part("object").states.start
+    pose, twist = x[obj : obj + 3], x[obj + 3 : obj + 6]
+    dx = np.zeros(system.size)
+    # Contacts: the tips against their faces (MODEL.md section 2), forces on the tips.
+    forces, gammas = [], []
+    for k in range(n):
+        face = system.faces[k]
+        nrm = rot(pose[2]) @ np.array(face.normal)  # outward normal, world
+        tan = np.array([-nrm[1], nrm[0]])  # t = z x n
+        r, w = tips[k] - pose[:2], J[k] @ v - twist[:2]
+        delta, s = face.offset - r @ nrm, r @ tan - face.anchor
+        delta_dot = -(w @ nrm) - twist[2] * (r @ tan)  # d n/dt = omega t
+        s_dot = w @ tan - twist[2] * (r @ nrm)  # d t/dt = -omega n
+        active = mode[system.mode_index("contact", k, "in_contact")]
+        F = normal_law(sc.contact, delta, delta_dot) if active else 0.0
+        F_t = -(sc.contact.K_p * s + sc.contact.R_p * s_dot) if active else 0.0
+        forces.append(F * nrm + F_t * tan)
+        # Eqs 14-15, the paper's force-limit law.
+        fl, lim = sc.force_limit, system.part("force_limit", k)
+        Y, swi = x[lim.states.start], mode[lim.modes.start]
+        gammas.append(1.0 - swi * (fl.K_ini + fl.K_GP * (F - fl.F_lim) + fl.K_GI * Y))
+        dx[lim.states.start] = swi * (-(fl.K_tau / fl.R_tau) * Y + (F - fl.F_lim))
+    # Eqs 16-19.
+    tr = sc.trajectory
+    if mode[0] == 0:
+        v_ref, a_ref = [tr.A * sq for sq in system.squeeze], [np.zeros(2)] * n
+    else:
+        w_, tau = math.pi / (tr.t_end - tr.t0), t - tr.t0
+        c_, s_ = math.cos(w_ * tau), math.sin(w_ * tau)
+        v_ref = [tr.R * np.array([c_, s_])] * n
+        a_ref = [tr.R * w_ * np.array([-s_, c_])] * n
+    # The closed loop: unknowns [v_dot, q_f_ddot (each arm), nu = -mu u (each arm)].
+    ct, fd = sc.controller, sc.foundation
+    MF = np.diag([fd.M_f, fd.M_f, fd.I_f])
+    ny = nv + n * (nf + d)
+    A, b = np.zeros((ny, ny)), np.zeros(ny)
+    A[:nv, :nv] = M
+    b[:nv] = -h + sum(J[k].T @ forces[k] for k in range(n))
+    scale = np.ones(nv)
+    scale[:nb] = ct.alpha
+    e = []
+    for k in range(n):
+        yq = slice(nv + k * nf, nv + (k + 1) * nf)
+        yu = slice(nv + n * nf + k * d, nv + n * nf + (k + 1) * d)
+        off = system.part("controller", k).states.start
+        q_f, q_f_dot, z = x[off : off + 3], x[off + 3 : off + 6], x[off + 6 : off + 8]
+        # Eqs 12-13: the lever from the base to the tip, turned by phi_f - phi.
+        rho = rot(q_f[2] - x[2]) @ (tips[k] - base)
+        J_f = np.array([[1.0, 0.0, -rho[1]], [0.0, 1.0, rho[0]]])
+        joints = rot(q_f[2] - x[2]) @ (J[k][:, nb:] @ v[nb:])  # the joints' share of the tip
+        rho_dot = q_f_dot[2] * np.array([-rho[1], rho[0]]) + joints
+        drift = q_f_dot[2] * np.array([-rho_dot[1], rho_dot[0]])  # d(J_f)/dt q_f_dot
+        n_k = system.squeeze[k]
+        P = np.outer(n_k, n_k)
+        g1 = 1.0 - gammas[k]
+        A_m, A_m_dot = J[k] * scale, dJ[k] * scale
+        e.append(v_ref[k] - A_m @ v - g1 * P @ (J_f @ q_f_dot))
+        A[nb:nv, yu] = J[k][:, nb:].T  # the joints take tau = J_theta^T (mu u) = -J_theta^T nu
+        A[yq, yq] = MF
+        A[yq, yu] = (ct.beta / ct.mu) * J_f.T
+        b[yq] = -fd.K_f * q_f - fd.R_f * q_f_dot
+        A[yu, :nv] = ct.M_c * A_m
+        A[yu, yq] = ct.M_c * g1 * P @ J_f
+        A[yu, yu] = -np.eye(d) / ct.mu
+        b[yu] = ct.M_c * (a_ref[k] - A_m_dot @ v - g1 * P @ drift) + ct.R_c * e[k] + ct.K_c * z
+    y = np.linalg.solve(A, b)
+    dx[:2] = rot(x[2]) @ v[:2]  # planar root: (x, y) rate from the base-frame velocity
+    dx[2:nv] = v[2:]
+    dx[nv : 2 * nv] = y[:nv]
+    for k in range(n):
+        off = system.part("controller", k).states.start
+        dx[off : off + 3] = x[off + 3 : off + 6]
+        dx[off + 3 : off + 6] = y[nv + k * nf : nv + (k + 1) * nf]
+        dx[off + 6 : off + 8] = e[k]
+    # The object receives the opposite of each tip force, at the tip (Newton's third law).
+    op = sc.object
+    dx[obj : obj + 3] = twist
+    dx[obj + 3 : obj + 5] = -sum(forces) / op.mass
+    dx[obj + 5] = -sum(cross(tips[k] - pose[:2], forces[k]) for k in range(n)) / op.inertia
+    return dx, A
+
+
+def random_cases(system, count, seed):
+    """``count`` (t, x, mode): states scattered about the initial one, cycling every mode."""
+    rng = np.random.default_rng(seed)
+    x0 = system.initial_state()
+    switches = [g.mode for g in system.guard_list if g.mode is not None]
+    combos = list(itertools.product((0, 1), repeat=1 + len(switches)))
+    for i in range(count):
+        x = x0 + 0.05 * rng.standard_normal(x0.size)
+        mode = np.zeros(system.n_modes, dtype=np.intc)
+        bits = combos[i % len(combos)]
+        mode[0] = bits[0]
+        mode[switches] = bits[1:]
+        yield float(rng.uniform(0.0, system.scenario.trajectory.t_end)), x, mode
+
+
+def n_link_scenario(n_links, directory):
+    spec = importlib.util.spec_from_file_location("bench", ROOT / "benchmarks" / "run.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    return bench.arm_scenario(n_links, directory)
+
+
+SCENARIOS = {
+    "paper": {},
+    # alpha < 1 weighs the base's columns of A_m (Eq 1); M_c != 1 scales the effort rows.
+    "alpha_and_M_c": {"controller.alpha": 0.4, "controller.M_c": 2.5, "adaptive.K_ini": 0.3},
+    "other_object_and_gripper": {"object.mass": 2.0, "object.inertia": 0.3, "contact.K_g": 1e4},
+    "no_foundation_drive": {"controller.beta": 0.0},
+    "hunt_crossley": {"contact.law": "hunt_crossley", "contact.K": 900.0, "contact.n": 1.3},
+}
+
+
+def check_against_oracle(system, cases):
+    for t, x, mode in cases:
+        fast = system.rhs(t, x, mode)
+        ref, A = oracle_rhs(system, t, x, mode)
+        tol = ROUNDING * EPS * np.linalg.cond(A, np.inf) * np.abs(ref).max()
+        err = float(np.abs(fast - ref).max())
+        assert err <= tol, f"t = {t:.3f}, mode {mode}: |system - oracle| = {err:.3g} > {tol:.3g}"
+
+
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_rhs_equals_the_oracle_in_every_mode_and_phase(name):
+    system = DockingSystem(load_scenario("paper", SCENARIOS[name]))
+    check_against_oracle(system, random_cases(system, 64, seed=7))
+
+
+def test_rhs_equals_the_oracle_for_longer_arms(tmp_path):
+    system = DockingSystem(n_link_scenario(5, tmp_path))
+    assert system.robot.nv == 13
+    check_against_oracle(system, random_cases(system, 32, seed=8))
+
+
+def test_guard_values_from_the_rhs_equal_those_of_the_kinematics_only_path():
+    """The solver's events read the ring the rhs filled, or observe(): the same laws, two passes."""
+    system = DockingSystem(load_scenario("paper"))
+    for t, x, mode in random_cases(system, 16, seed=9):
+        system.rhs(t, x, mode)
+        cached = system.guard_values(t, x, mode)
+        fresh = system.observe(t, x, mode)["guards"]
+        # Tip velocities J v (the rhs) and Pinocchio's frame velocity (observe) differ by the
+        # summation order, ~1e-16 m/s, times K_g, R_g, K_p, R_p <= 1e3: 1e-12 N with margin.
+        np.testing.assert_allclose(cached, fresh, rtol=0, atol=1e-11)
+
+
+def test_a_piece_integrated_with_either_rhs_agrees_in_units_of_the_solver_tolerance():
+    """The first 0.5 s of the paper run (contact held, force control off) with both."""
+    system = DockingSystem(load_scenario("paper"))
+    x0 = system.initial_state()
+    mode = system.initial_mode(x0)
+    rtol, atol = 1e-10, 1e-12
+    runs = [
+        solve_ivp(f, (0.0, 0.5), x0, method="DOP853", rtol=rtol, atol=atol)
+        for f in (
+            lambda t, x: system.rhs(t, x, mode),
+            lambda t, x: oracle_rhs(system, t, x, mode)[0],
+        )
+    ]
+    a, b = runs[0].y[:, -1], runs[1].y[:, -1]
+    # Each run is within a few tolerances of the true solution; the two differ by far less,
+    # since their right-hand sides differ by round-off only.
+    assert np.max(np.abs(a - b) / (atol + rtol * np.abs(a))) < 1.0
+
+
+# --------------------------------------------------------------------------- the parts
+
+
+def test_the_paper_system_has_the_layout_its_parts_imply():
+    system = DockingSystem(load_scenario("paper"))
+    kinds = [(p.kind, p.arm) for p in system.parts]
+    assert kinds == [
+        ("robot", None),
+        ("controller", 0), ("force_limit", 0), ("contact", 0),
+        ("controller", 1), ("force_limit", 1), ("contact", 1),
+        ("object", None),
+    ]  # fmt: skip
+    sizes = {(p.kind, p.arm): p.states.stop - p.states.start for p in system.parts}
+    # Robot: qm and v (nv = 7); controller: q_f, q_f_dot (3 each) and z (2); Eq 15's Y; the
+    # contact has no state; the object: pose and rate.
+    assert sizes[("robot", None)] == 14 and sizes[("object", None)] == 6
+    assert [sizes[("controller", k)] for k in (0, 1)] == [8, 8]
+    assert [sizes[("force_limit", k)] for k in (0, 1)] == [1, 1]
+    assert [sizes[("contact", k)] for k in (0, 1)] == [0, 0]
+    assert system.size == 38
+    # The blocks tile the state, in order, with no gap.
+    stops = [p.states.start for p in system.parts[1:]] + [system.size]
+    assert [p.states.stop for p in system.parts] == stops
+    # Modes: the phase, then per arm swi (Eq 14) and in contact.
+    assert system.n_modes == 5
+    names = [(p.kind, p.arm, m) for p in system.parts for m in p.mode_names]
+    assert names == [
+        ("force_limit", 0, "swi"), ("contact", 0, "in_contact"),
+        ("force_limit", 1, "swi"), ("contact", 1, "in_contact"),
+    ]  # fmt: skip
+    events = {(g.on, g.off) for g in system.guard_list}
+    assert events == {("force_control_on", "force_control_off"), ("contact_on", "contact_lost"),
+                      ("crush", "")}  # fmt: skip
+
+
+def test_the_grasp_geometry_is_the_papers_object_for_two_arms():
+    """MODEL.md section 2: midway between the tips, x-axis along their line, width their distance."""
+    system = DockingSystem(load_scenario("paper"))
+    tips = system.tip0
+    axis = tips[0] - tips[1]
+    np.testing.assert_allclose(system.obj0[:2], tips.mean(axis=0), rtol=0, atol=1e-15)
+    assert system.obj0[2] == pytest.approx(math.atan2(axis[1], axis[0]), abs=1e-15)
+    width = float(np.linalg.norm(axis))
+    # The faces: +x and -x of the object, each at half the width (round-off of O(1) m).
+    for face, side in zip(system.faces, (1.0, -1.0), strict=True):
+        np.testing.assert_allclose(face.normal, (side, 0.0), rtol=0, atol=1e-15)
+        assert face.offset == pytest.approx(width / 2, abs=1e-15)
+    # Every tip touches its face with zero force at t = 0 (compression 0 to round-off).
+    x = system.initial_state()
+    out = system.observe(0.0, x, system.initial_mode(x))["outputs"]
+    for part in system.parts_of("contact"):
+        c = out[part.outputs]
+        assert abs(c[part.output_names.index("compression")]) < 1e-15
+        assert c[part.output_names.index("normal")] == 0.0
+
+
+def test_an_unknown_law_names_the_laws_that_exist():
+    for key in ("contact.law", "force_limit.law"):
+        with pytest.raises(ffdock.ScenarioError, match=rf"{key}: got 'nope'; expected one of"):
+            load_scenario("paper", {key: "nope"})
+
+
+def test_a_missing_extension_is_an_install_error_that_says_how_to_build_it():
+    code = (
+        "import sys; sys.modules['ffdock._grasp'] = None\n"
+        "from ffdock import cli\n"
+        "raise SystemExit(cli.main(['dock', '--no-plots', '--no-html', '--quiet']))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 3, proc.stderr
+    assert proc.stderr.startswith("ffdock: error: ffdock's compiled _grasp is not built")
+    assert "hatch_build.py" in proc.stderr and proc.stderr.count("\n") == 1
+
+
+def test_the_kernel_checks_sizes_before_its_unchecked_loops():
+    """Its loops run without bounds checks, so a wrong size must stop at the door."""
+    system = DockingSystem(load_scenario("paper"))
+    x, nv = system.initial_state(), system.robot.nv
+    mode = system.initial_mode(x)
+    jac = tuple(np.zeros((6, nv)) for _ in range(4))
+    with pytest.raises(ValueError, match=f"x has {x.size - 1} entries and mode"):
+        system.kernel.rhs(0.0, x[:-1], mode, jac)
+    with pytest.raises(ValueError, match=rf"or 6 x {nv - 1}, expected \(>= 2\) x {nv}"):
+        system.kernel.rhs(0.0, x, mode, (*jac[:3], np.zeros((6, nv - 1))))
+    with pytest.raises(ValueError, match="mode 4, expected 38 and 5"):
+        system.kernel.rhs(0.0, x, mode[:-1], jac)
+
+
+def test_a_mass_matrix_that_is_not_positive_definite_is_reported():
+    system = DockingSystem(load_scenario("paper"))
+    x = system.initial_state()
+    system.loop.pinocchio.M[:] = 0.0  # the kernel reads Pinocchio's M through this view
+    jac = tuple(np.zeros((6, system.robot.nv)) for _ in range(4))
+    with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
+        system.kernel.rhs(0.0, x, system.initial_mode(x), jac)
+
+
+def test_a_non_finite_derivative_is_reported_by_entry():
+    system = DockingSystem(load_scenario("paper"))
+    x = system.initial_state()
+    obj = system.part("object").states.start
+    x[obj + 3] = np.inf  # the object's x velocity is also its pose rate
+    no_contact = np.zeros(system.n_modes, dtype=np.intc)  # so that nothing else sees it
+    with pytest.raises(FloatingPointError, match=rf"entry {obj}\)"):
+        system.rhs(0.0, x, no_contact)
+
+
+# --------------------------------------------------------------------------- three arms
+
+
+THIRD_ARM = """
+  <link name="bottom_upper_arm">
+    <inertial><origin xyz="0.075 0 0" rpy="0 0 0"/><mass value="5.0"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+  </link>
+  <joint name="bottom_shoulder" type="revolute">
+    <parent link="base"/><child link="bottom_upper_arm"/>
+    <origin xyz="0 0.12 0" rpy="0 0 1.5707963267948966"/><axis xyz="0 0 1"/>
+    <limit lower="-3.14" upper="3.14" effort="1000" velocity="10"/>
+  </joint>
+  <link name="bottom_forearm">
+    <inertial><origin xyz="0.05 0 0" rpy="0 0 0"/><mass value="3.0"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.003"/></inertial>
+  </link>
+  <joint name="bottom_elbow" type="revolute">
+    <parent link="bottom_upper_arm"/><child link="bottom_forearm"/>
+    <origin xyz="0.15 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3.14" upper="3.14" effort="1000" velocity="10"/>
+  </joint>
+  <link name="bottom_tip"/>
+  <joint name="bottom_tip_joint" type="fixed">
+    <parent link="bottom_forearm"/><child link="bottom_tip"/><origin xyz="0.1 0 0" rpy="0 0 0"/>
+  </joint>
+</robot>
+"""
+
+
+@pytest.fixture(scope="module")
+def three_arm_scenario(tmp_path_factory):
+    """The stiff-gripper scenario on the paper's robot with a third 2-DOF arm from the base's
+    top edge, its tip below the object: it presses the object's bottom face."""
+    urdf = tmp_path_factory.mktemp("three_arm") / "three_arm.urdf"
+    text = dy.data_path("urdf", "dual_arm_free_flyer.urdf").read_text()
+    urdf.write_text(text.replace("</robot>", THIRD_ARM))
+    base = load_scenario("stiff_gripper", {"trajectory.t0": 1.5, "trajectory.t_end": 1.8})
+    return dataclasses.replace(
+        base,
+        name="three_arm",
+        robot=RobotSpec(
+            urdf=str(urdf),
+            tips=("right_tip", "left_tip", "bottom_tip"),
+            labels=("R", "L", "B"),
+        ),
+        initial=dataclasses.replace(
+            base.initial,
+            joints_deg={**base.initial.joints_deg, "bottom_shoulder": 30.0, "bottom_elbow": -60.0},
+        ),
+    )
+
+
+@pytest.fixture(scope="module")
+def three_arm_run(three_arm_scenario):
+    return simulate(three_arm_scenario)
+
+
+def test_three_arm_layout_has_the_sizes_its_parts_imply(three_arm_scenario):
+    system = DockingSystem(three_arm_scenario)
+    nv = 3 + 6  # planar root and three 2-DOF arms
+    assert system.robot.nv == nv and system.n_arms == 3
+    # Robot 2 nv; per arm a controller (2 x 3 + 2) and Eq 15's Y; the object 6.
+    assert system.size == 2 * nv + 3 * (8 + 1) + 6
+    assert system.n_modes == 1 + 3 * 2  # the phase; per arm swi and in contact
+    assert len(system.guard_list) == 3 * 3  # per arm: F_lim, contact, crush
+    assert len(system.faces) == 3
+    # The third face is the object's bottom: its outward normal points down (world -y).
+    normal = rot(system.obj0[2]) @ np.array(system.faces[2].normal)
+    assert normal[1] < -0.9
+    names = [name for name, _ in csv_columns(("R", "L", "B"))]
+    assert len(names) == 2 + 3 * 4 + 3 + 3 + 9 and "F_B" in names and "gamma_B" in names
+
+
+def test_three_arm_rhs_equals_the_oracle(three_arm_scenario):
+    system = DockingSystem(three_arm_scenario)
+    check_against_oracle(system, random_cases(system, 32, seed=11))
+
+
+def test_three_arm_grasp_pushes_never_pulls_and_conserves_momentum(three_arm_run):
+    r = three_arm_run
+    assert r.status == "ok"
+    assert r.force.shape == (r.t.size, 3)
+    assert np.all(r.force >= 0.0)
+    # Every arm made contact and pressed (the grasp is real, not a run of zeros).
+    assert np.all(r.force.max(axis=0) > 10.0), r.force.max(axis=0)
+    # Momentum: as in the two-arm run (tests/test_simulate.py), the drift is integration error
+    # only, below 1e-8 of what the object carries, at the same solver tolerances.
+    drift = r.momentum_drift()
+    assert drift["linear_rel"] < 1e-8 and drift["angular_rel"] < 1e-8, drift
+    np.testing.assert_array_equal(r.momentum[0], 0.0)
+
+
+def test_three_arm_modes_start_in_contact_with_force_control_off(three_arm_scenario):
+    system = DockingSystem(three_arm_scenario)
+    x = system.initial_state()
+    mode = system.initial_mode(x)
+    for k in range(3):
+        assert mode[system.mode_index("contact", k, "in_contact")] == 1
+        assert mode[system.mode_index("force_limit", k, "swi")] == 0
+    guards = system.observe(0.0, x, mode)["guards"]
+    contact = [g for g in system.guard_list if g.on == "contact_on"]
+    assert all(guards[g.index] >= -SWITCH_HYSTERESIS for g in contact)
