@@ -9,6 +9,7 @@ substitution explicitly.
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, seed, settings
 from hypothesis import strategies as st
@@ -18,6 +19,8 @@ import ffdock
 from ffdock import dynamics as dy
 
 R_BASE, L1, L2, L3, L4 = 0.12, 0.4, 0.3, 0.4, 0.3
+REACH = R_BASE + L1 + L2  # = R_BASE + L3 + L4: base centre to a stretched arm's tip, m
+EPS = np.finfo(float).eps
 c, s = np.cos, np.sin
 
 
@@ -159,12 +162,40 @@ def test_tip_jacobians_equal_eqs_5_6(robot, cfg):
     np.testing.assert_array_equal(JR[:, other], 0.0)
 
 
+def position_scale(qm):
+    """S, m: the largest partial sum in a tip's world coordinates, |base position| + reach.
+
+    Forward kinematics adds the base position and the arm's terms, and a lever arm in
+    a Jacobian is a difference of such world positions, so both are computed to about
+    an ulp of S (the central differences below stay within 0.75 eps S / h over 300
+    further seeded draws, and within 0.52 on the tests' own).
+    """
+    return np.abs(qm[:2]).max() + REACH
+
+
+def angular_rate_bound(robot, tip, rates):
+    """Omega, rad/s: a bound on the rate of every angle a tip's Jacobian depends on.
+
+    The angles are phi, phi +- theta_shoulder and phi +- theta_shoulder +- theta_elbow,
+    so their rates are at most |phi dot| plus the sum of the arm's |theta dot|.
+    """
+    return abs(rates[2]) + np.abs(rates[robot.arm_dofs[robot.tip_index(tip)]]).sum()
+
+
 def test_tip_jacobian_equals_central_differences(robot):
+    # Budget of the central difference (f(q + h e_k) - f(q - h e_k)) / (2 h) of the tip
+    # position f, per entry:
+    # - truncation h^2/6 |f'''|: f is a sum of terms l cos(angle), each angle with slope 0
+    #   or +-1 in q_k, so |f'''| <= r + l1 + l2 = REACH; 1.4e-13 m at h = 1e-6;
+    # - round-off eps S / h: f(q +- h e_k), and q +- h e_k themselves, are rounded to about
+    #   an ulp of S (position_scale), and their difference is divided by 2 h; <= 4.0e-10.
+    # Measured: 1.4e-10, at most 0.52 of its draw's budget.
     rng = np.random.default_rng(1)
     data = robot.data()
     h = 1e-6
     for _ in range(10):
         qm = rng.uniform(-1, 1, robot.nv)
+        budget = h**2 / 6 * REACH + EPS * position_scale(qm) / h
         for tip in robot.tips:
             J = dy.tip_jacobian(robot, data, dy.configuration(robot, qm), tip)
             fd = np.empty_like(J)
@@ -174,11 +205,25 @@ def test_tip_jacobian_equals_central_differences(robot):
                 plus = dy.tip_position(robot, data, dy.configuration(robot, qm + e), tip)
                 minus = dy.tip_position(robot, data, dy.configuration(robot, qm - e), tip)
                 fd[:, k] = (plus - minus) / (2 * h)
-            # Central differences: truncation O(h^2) ~ 1e-12, round-off eps/h ~ 1e-10.
-            np.testing.assert_allclose(J, fd, atol=1e-8)
+            assert np.abs(J - fd).max() <= budget, tip
 
 
 def test_jacobian_time_derivative_equals_central_differences(robot):
+    # Both forms of J dot against central differences of J along a motion through q with
+    # the velocity given, per entry:
+    # - world form: J_world(qm + t xi), xi constant (a straight line in the paper's qm);
+    # - Pinocchio's form (world=False): J_pin(pin.integrate(q, t v)), v constant: the base
+    #   moves with a constant body-frame twist, the joints at constant rates. J dot is the
+    #   derivative at t = 0, which depends only on q(0) = q and q'(0) = v.
+    # Budget, as for the Jacobian above:
+    # - truncation h^2/6 |f'''|: the entries are sums of terms a trig(angle) with sum |a| <= 1
+    #   (the world form's phi column: the lever arms, <= REACH; Pinocchio's base columns:
+    #   R(phi)), each angle at a rate <= Omega (angular_rate_bound), so |f'''| <= Omega^3;
+    #   <= 4.5e-12 at h = 1e-6, Omega <= 3;
+    # - round-off eps S / h: the entries are lever arms, differences of world positions of
+    #   size S, and the perturbed configurations are rounded to about an ulp of S too.
+    # Measured: 1.6e-10 (world) and 1.4e-10 (Pinocchio's), at most 0.48 and 0.45 of the
+    # budget of their draw.
     rng = np.random.default_rng(2)
     data = robot.data()
     h = 1e-6
@@ -186,19 +231,28 @@ def test_jacobian_time_derivative_equals_central_differences(robot):
         qm, xi = rng.uniform(-1, 1, robot.nv), rng.uniform(-1, 1, robot.nv)
         q = dy.configuration(robot, qm)
         v = dy.v_from_world(robot, q, xi)
+        S = position_scale(qm)
         for tip in robot.tips:
-            # Along qm(t) = qm + t xi (xi constant), d/dt J_world(q(t)) is the world form.
+            budget = h**2 / 6 * angular_rate_bound(robot, tip, xi) ** 3 + EPS * S / h
             Jp = dy.tip_jacobian(robot, data, dy.configuration(robot, qm + h * xi), tip)
             Jm = dy.tip_jacobian(robot, data, dy.configuration(robot, qm - h * xi), tip)
             dJ = dy.tip_jacobian_time_derivative(robot, data, q, v, tip)
-            np.testing.assert_allclose(dJ, (Jp - Jm) / (2 * h), atol=1e-8)  # as above
-            # Pinocchio's form: d/dt J_pin along the motion with v constant equals
-            # the classical tip acceleration at v_dot = 0 divided out, i.e. dJ_pin @ v.
-            dJp = dy.tip_jacobian_time_derivative(robot, data, q, v, tip, world=False)
+            assert np.abs(dJ - (Jp - Jm) / (2 * h)).max() <= budget, tip
+
+            Jp = dy.tip_jacobian(
+                robot, data, pin.integrate(robot.model, q, h * v), tip, world=False
+            )
+            Jm = dy.tip_jacobian(
+                robot, data, pin.integrate(robot.model, q, -h * v), tip, world=False
+            )
+            dJ_pin = dy.tip_jacobian_time_derivative(robot, data, q, v, tip, world=False)
+            assert np.abs(dJ_pin - (Jp - Jm) / (2 * h)).max() <= budget, tip
+            # And J_pin is the Jacobian of Pinocchio's v: J_pin v is the tip velocity of
+            # forward kinematics (no Jacobian involved), to the round-off of nv products
+            # of lever arms of size S with v_k: eps S sum |v_k| (measured: 0.42 of it).
             J_pin = dy.tip_jacobian(robot, data, q, tip, world=False)
-            J_w = dy.tip_jacobian(robot, data, q, tip)
-            np.testing.assert_allclose(J_pin @ v, J_w @ xi, atol=1e-13)  # same tip velocity
-            assert dJp.shape == J_pin.shape
+            vt = dy.tip_velocity(robot, data, q, v, tip)
+            assert np.abs(J_pin @ v - vt).max() <= EPS * S * np.abs(v).sum(), tip
 
 
 def test_paper_coordinates_round_trip_by_name(robot):
