@@ -300,8 +300,11 @@ def test_aba_equals_crba_solve_and_mass_matrix_is_spd(robot):
         tau += dy.tip_forces_to_generalized(robot, data, q, forces)
         ref = np.linalg.solve(M, tau - dy.nonlinear_effects(robot, data, q, v))
         got = dy.forward_dynamics(robot, data, q, v, tau_j, forces)
-        # 1e-10 relative: two O(n^3)-free algorithms, condition number of M ~ 1e4.
-        np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-10)
+        # ABA (O(n) recursions) against an LU solve with M from CRBA: each solves M a = b
+        # with a backward error of a few eps, so their normwise relative difference is at
+        # most eps cond(M), measured here: cond(M) = 860 to 2600 over these draws, a budget
+        # of 1.9e-13 to 5.8e-13. Measured: <= 1.7e-15, at most 0.0032 of its draw's budget.
+        assert np.linalg.norm(got - ref) <= EPS * np.linalg.cond(M) * np.linalg.norm(ref)
 
 
 def test_mass_matrix_kinetic_energy_matches_pinocchio(robot):
@@ -357,6 +360,23 @@ def _free_floating(robot, qm0, xi0, t_end=2.0, rtol=1e-10):
     return sol
 
 
+def root_momentum(q, p, L):
+    """A world momentum (p, L about the origin) as the planar root's generalised momentum.
+
+    The base-frame force and the torque about the base centre: (R(phi)^T p_xy,
+    L_z - (r x p)_z) with r the base position, the right-hand side of
+    M_bb v_b + M_bm theta_dot for that momentum.
+    """
+    c_phi, s_phi = q[2], q[3]
+    return np.array(
+        [
+            c_phi * p[0] + s_phi * p[1],
+            -s_phi * p[0] + c_phi * p[1],
+            L[2] - (q[0] * p[1] - q[1] * p[0]),
+        ]
+    )
+
+
 QM0 = np.array([0.1, -0.2, 0.3, *np.radians([30, 35, 30, 35])])
 
 
@@ -369,7 +389,7 @@ def test_momentum_is_conserved_and_generalized_jacobian_predicts_tips(robot, sta
     data = robot.data()
     nv = robot.nv
     ts = np.linspace(0, 2.0, 41)
-    moments, coms, tips_err, tip_scale = [], [], [], []
+    moments, coms, tips_err, tips_budget = [], [], [], []
     h0 = None
     for t in ts:
         x = sol.sol(t)
@@ -378,20 +398,35 @@ def test_momentum_is_conserved_and_generalized_jacobian_predicts_tips(robot, sta
         coms.append(dy.center_of_mass(robot, data, q))
         moments.append(np.concatenate([p[:2], [L[2]]]))
         h0 = (p, L) if h0 is None else h0
+        dh_b = root_momentum(q, h0[0] - p, h0[1] - L)
+        Mbb = dy.mass_matrix(robot, data, q)[: robot.nb, : robot.nb]
         for tip in robot.tips:
             J_star, drift = dy.generalized_jacobian(robot, data, q, tip, h0)
             vt = dy.tip_velocity(robot, data, q, v, tip)
             tips_err.append(np.abs(J_star @ v[robot.nb :] + drift - vt).max())
-            tip_scale.append(np.abs(vt).max())
+            # The prediction uses the initial momentum h0, so it is off by the drift term of
+            # the momentum the integrator lost, J_b M_bb^-1 (h_b(h0) - h_b(h(t))): at most
+            # ||J_b M_bb^-1|| ||dh_b||, plus the round-off of the solves with M_bb (as in
+            # test_generalized_jacobian_drift_is_needed_when_moving). The momentum error
+            # enters through ||J_b M_bb^-1||, not times cond(M_bb) (4.9 to 6.0 here), which
+            # only scales the round-off.
+            J_b = dy.tip_jacobian(robot, data, q, tip, world=False)[:, : robot.nb]
+            gain = np.linalg.norm(np.linalg.solve(Mbb, J_b.T).T, 2)
+            round_off = (
+                EPS * np.linalg.cond(Mbb) * np.abs([*(J_star @ v[robot.nb :]), *drift]).sum()
+            )
+            tips_budget.append(gain * np.linalg.norm(dh_b) + round_off)
     moments = np.array(moments)
     # Momentum scale: what the base alone carries (it is what the arms exchange with it).
     base_p = 200.0 * np.abs(sol.y[nv : nv + 2]).max() + 40.0 * np.abs(sol.y[nv + 2]).max()
     scale = max(np.abs(moments[0]).max(), base_p)
     # 1e-9 relative = 10 x rtol: DOP853's global error on a linear function of the state.
     assert np.abs(moments - moments[0]).max() <= 1e-9 * scale
-    # Generalized Jacobian with the drift term: 1e-8 relative to the tip speeds
-    # (it solves M_bb, which carries the 1e-9 momentum error times cond(M_bb) ~ 10).
-    assert max(tips_err) <= 1e-8 * max(tip_scale)
+    # Generalized Jacobian with the drift term, from the initial momentum, within the
+    # budget above at every sample. Measured: 6.2e-12 m/s (rest), 1.7e-11 m/s (moving),
+    # up to 0.99 of their sample's budget: the error is the lost momentum's share, which
+    # the norm bound nearly attains. A wrong J_star or drift is off by ~0.1 m/s.
+    assert all(e <= b for e, b in zip(tips_err, tips_budget, strict=True))
     if start == "rest":
         coms = np.array(coms)
         # CoM stays put to 1e-9 m (position error of the integrator at rtol 1e-10).
@@ -402,14 +437,19 @@ def test_momentum_is_conserved_and_generalized_jacobian_predicts_tips(robot, sta
 
 def test_generalized_jacobian_drift_is_needed_when_moving(robot):
     # SpaceDyn's calc_gj drops the drift; with non-zero momentum that is wrong by
-    # much more than the tolerance above, so the drift term is exercised.
+    # much more than the tolerance, so the drift term is exercised.
     data = robot.data()
     q = dy.configuration(robot, QM0)
     v = np.array([0.2, -0.1, 0.3, 0.5, -0.4, 0.2, 0.1])
     h = dy.momentum(robot, data, q, v)
     J_star, drift = dy.generalized_jacobian(robot, data, q, "right_tip", h)
     vt = dy.tip_velocity(robot, data, q, v, "right_tip")
-    np.testing.assert_allclose(J_star @ v[3:] + drift, vt, atol=1e-12)
+    # With the state's own momentum the identity is exact but for round-off: J_star and
+    # the drift come out of solves with M_bb, relative error eps cond(M_bb) (cond = 4.9
+    # here), on terms of size |J_star theta_dot| + |drift|: 2.8e-16 m/s. Measured: 8.3e-17.
+    cond = np.linalg.cond(dy.mass_matrix(robot, data, q)[:3, :3])
+    budget = EPS * cond * np.abs([*(J_star @ v[3:]), *drift]).sum()
+    assert np.abs(J_star @ v[3:] + drift - vt).max() <= budget
     assert np.abs(drift).max() > 0.1
 
 
