@@ -76,6 +76,65 @@ def max_rel(a, b):
 
 # --------------------------------------------------------------------------- Eqs 1-2
 
+#: The central-difference step of imp.linearize, which imp.admittance uses.
+STEP = imp.linearize.__kwdefaults__["step"]
+EPS = np.finfo(float).eps
+
+
+def admittance_budget(robot, ctrl, found, gamma):
+    """Round-off budget of ``simulated(robot, ctrl, found, gamma)``, relative, at each OMEGA.
+
+    imp.admittance linearises the loop's right-hand side f(x, u) and its tip velocity
+    g(x) about rest by central differences of step h = STEP, then evaluates
+    Y = C Z B with Z = (j omega I - A)^-1. For the one-DOF model f and g are exactly
+    linear (constant M and J, no Coriolis terms), so the differences have no truncation
+    error, only round-off: column k of A differences two values of f of size at most
+    F_k = max |f(x0 +- h e_k)|, each good to about an ulp of F_k, and divides by 2 h, so
+    |dA_ik| <= eps F_k / h; likewise dB (F_B) and dC (F_C, from g). To first order
+    dY = dC Z B + C Z dA Z B + C Z dB, so, with the resolvent's conditioning,
+
+        |dY| <= eps / h (||C Z||_1 (F . |Z B| + F_B) + F_C . |Z B|),
+
+    plus the backward error of the solve with j omega I - A, eps |C Z| |j omega I - A| |Z B|.
+    The reference's own round-off, a few eps, is below the budget's floor (>= 4.5 eps in
+    the tests below).
+    Returns |dY| / |Y|. (A and Z come from the loop here only to weigh the round-off;
+    Y itself is checked against Eqs 1-2.)
+    """
+    loop = imp.ClosedLoop(robot, ctrl, found)
+    x0, u0 = loop.initial_state(pin.neutral(loop.model)), np.zeros(1)
+    zeros = np.zeros((1, 1))
+
+    def f(x, u):
+        loop.kinematics(x)
+        return loop.derivative(x, zeros, zeros, [gamma], np.reshape(u, (1, 1)))
+
+    def g(x, _u):
+        return loop.kinematics(x)[1][0]
+
+    def size(fun, dx, du):  # max |fun| at the two points a central difference uses
+        return max(np.abs(fun(x0 + sign * dx, u0 + sign * du)).max() for sign in (1, -1))
+
+    n, eye = len(x0), np.eye(len(x0))
+    A, B = imp.linearize(f, x0, u0)
+    C, _ = imp.linearize(g, x0, u0)
+    F = np.array([size(f, STEP * eye[k], 0.0) for k in range(n)])
+    F_B = size(f, 0.0, STEP)
+    F_C = np.array([size(g, STEP * eye[k], 0.0) for k in range(n)])
+    budget = np.empty(len(OMEGA))
+    for i, w in enumerate(OMEGA):
+        R = 1j * w * eye - A
+        CZ = np.abs(np.linalg.solve(R.T, C[0]))
+        ZB = np.abs(np.linalg.solve(R, B[:, 0]))
+        Y = C[0] @ np.linalg.solve(R, B[:, 0])
+        differences = (CZ.sum() * (F @ ZB + F_B) + F_C @ ZB) / STEP
+        budget[i] = EPS * (differences + CZ @ np.abs(R) @ ZB) / abs(Y)
+    return budget
+
+
+def rel_err(y, ref):
+    return np.abs(y - ref) / np.abs(ref)
+
 
 def test_one_dof_model_masses(one_dof):
     # Eq 1's R(s) and F_v(s) need the masses of the URDF; the references above type them.
@@ -86,23 +145,27 @@ def test_one_dof_model_masses(one_dof):
 @pytest.mark.parametrize("alpha", [1.0, 0.3, 0.0])
 @pytest.mark.parametrize("gamma", [1.0, 0.5, 0.0, -2.0])
 def test_admittance_equals_eq1(one_dof, gamma, alpha):
+    # At every frequency within the round-off budget of the linearisation and the
+    # resolvent (admittance_budget): from 1.3e-15 (high omega) up to 8.9e-10 (low omega,
+    # alpha = 1, where the free vehicle's 1/omega^2 modes weigh the round-off). Measured:
+    # <= 1.5e-11, at most 0.46 of the budget at its frequency.
     ctrl, found = imp.ControllerParams(alpha=alpha), imp.FoundationParams()
-    y = simulated(one_dof, ctrl, found, gamma)
-    # 1e-6 relative: the loop is linear, so the central-difference linearisation is
-    # exact to round-off (measured <= 1.5e-11); the solve of (j omega I - A) over 4
-    # decades of omega can lose a few more digits near the resonances.
-    assert max_rel(y, eq1(OMEGA, ctrl, found, gamma)) <= 1e-6
+    err = rel_err(simulated(one_dof, ctrl, found, gamma), eq1(OMEGA, ctrl, found, gamma))
+    assert np.all(err <= admittance_budget(one_dof, ctrl, found, gamma))
 
 
 @pytest.mark.parametrize("gamma", [1.0, 0.5, 0.0, -2.0])
 def test_admittance_equals_eq2_at_alpha_1(one_dof, gamma):
+    # The budget above. Measured: <= 1.5e-11, at most 0.46 of the budget at its frequency.
     ctrl, found = imp.ControllerParams(alpha=1.0), imp.FoundationParams()
-    # Same 1e-6 as above.
-    assert max_rel(simulated(one_dof, ctrl, found, gamma), eq2(OMEGA, ctrl, found, gamma)) <= 1e-6
+    err = rel_err(simulated(one_dof, ctrl, found, gamma), eq2(OMEGA, ctrl, found, gamma))
+    assert np.all(err <= admittance_budget(one_dof, ctrl, found, gamma))
 
 
 def test_admittance_equals_eq1_for_random_parameters(one_dof):
-    # Not only Table II: seeded random controller, foundation and gamma.
+    # Not only Table II: seeded random controller, foundation and gamma, within the
+    # budget above (up to 6.3e-12 for these draws). Measured: <= 1.1e-13, at most
+    # 0.54 of the budget at its frequency.
     rng = np.random.default_rng(20261215)
     for _ in range(8):
         ctrl = imp.ControllerParams(
@@ -117,8 +180,8 @@ def test_admittance_equals_eq1_for_random_parameters(one_dof):
             M_f=rng.uniform(1, 50), K_f=rng.uniform(100, 5000), R_f=rng.uniform(0, 300)
         )
         gamma = rng.uniform(-2, 1)
-        y = simulated(one_dof, ctrl, found, gamma)
-        assert max_rel(y, eq1(OMEGA, ctrl, found, gamma)) <= 1e-6  # as above
+        err = rel_err(simulated(one_dof, ctrl, found, gamma), eq1(OMEGA, ctrl, found, gamma))
+        assert np.all(err <= admittance_budget(one_dof, ctrl, found, gamma))
 
 
 # Each row: a parameter changed in the simulator (or, for the URDF masses, in the
@@ -146,9 +209,10 @@ def test_eq1_comparison_is_sensitive(one_dof, where, change):
     sim_found = dataclasses.replace(found, **change) if where == "found" else found
     y = simulated(one_dof, sim_ctrl, sim_found, gamma)
     ref = eq1(OMEGA, ctrl, found, gamma, **(change if where == "ref" else {}))
-    # A 10 % change of any one parameter moves Y by far more than the 1e-6 tolerance
-    # of the tests above (measured >= 4.7e-2; asserted 1e-2 = 1e4 x that tolerance),
-    # so those tests can fail.
+    # A 10 % change of any one parameter moves Y by far more than the budget of the
+    # tests above (measured >= 4.7e-2; asserted 1e-2, seven decades above the largest
+    # budget, 8.9e-10), so those tests can fail. (Those budgets are tight enough that a
+    # change of 1e-9 in K_c, mu or M_c already exceeds them, by 3e4 to 1e5.)
     assert max_rel(y, ref) > 1e-2
 
 
