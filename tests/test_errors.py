@@ -605,41 +605,154 @@ def _check_outputs_complete(out: Path) -> list[str]:
     return names
 
 
-def _start_dock(out: Path):
-    cmd = [sys.executable, "-m", "ffdock", "dock", "--out", str(out), "--quiet", "--no-html"]
-    return subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env()
-    )
+#: The progress bar's "<n>/<total> s" (cli._dock's bar_format), n in simulated seconds.
+BAR_PROGRESS = re.compile(r"(\d+\.\d{3})/\d+\.\d{2} s \[")
+
+#: What the child below writes to its stderr when the docking phase's integration starts.
+DOCKING_STARTED = "<ffdock test: docking integration started>"
+
+#: `python -m ffdock ...` (sys.exit(cli.main(argv))), but scipy's solve_ivp, unchanged,
+#: first writes DOCKING_STARTED when it is called for a piece that starts at t0 or later.
+#: simulate() calls solve_ivp inside its `except KeyboardInterrupt`, so from that mark on a
+#: SIGINT is one during the integration; the progress bar, drawn between pieces, is not.
+_REPORTING_CHILD = f"""
+import os, sys
+import scipy.integrate
+
+real_solve_ivp = scipy.integrate.solve_ivp
+t0 = float(sys.argv[1])
+
+def solve_ivp(fun, t_span, *args, **kwargs):
+    if t_span[0] >= t0:
+        os.write(2, {DOCKING_STARTED!r}.encode())
+    return real_solve_ivp(fun, t_span, *args, **kwargs)
+
+scipy.integrate.solve_ivp = solve_ivp
+from ffdock import cli
+sys.exit(cli.main(sys.argv[2:]))
+"""
+
+
+def _read_until(fd: int, deadline: float, done=lambda text: False) -> tuple[str, bool]:
+    """Read ``fd`` (a pty's master side) until ``done(text)`` or end of file, by ``deadline``.
+
+    Every wait is a select on ``fd`` bounded by the deadline (time.monotonic()); nothing
+    sleeps. Returns the text read and whether the end of file was reached.
+    """
+    import errno
+    import select
+
+    chunks = []
+    while True:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            pytest.fail(f"deadline passed; the terminal showed: {''.join(chunks)[-500:]!r}")
+        if not select.select([fd], [], [], remaining)[0]:
+            continue
+        try:
+            data = os.read(fd, 65536)
+        except OSError as exc:  # Linux: EIO once every process has closed the terminal
+            if exc.errno != errno.EIO:
+                raise
+            data = b""
+        if not data:
+            return "".join(chunks), True
+        chunks.append(data.decode("utf-8", errors="replace"))
+        if done("".join(chunks)):
+            return "".join(chunks), False
 
 
 def test_sigint_during_the_run_exits_130_without_traceback_or_partial_files(tmp_path):
+    # `ffdock dock` in a subprocess with its stderr on a pseudo-terminal, so the CLI's
+    # progress bar (tqdm, disable=None: on for a TTY) is drawn as a user would see it. With
+    # F_lim out of reach force control never switches, so the docking phase is one solver
+    # piece, here 50 simulated seconds (seconds of computing). One SIGINT, sent once the
+    # child reports that piece's integration under way (_REPORTING_CHILD): the run must stop
+    # there, exit 130 and write the grasp phase it completed, whole and saying so.
+    # (Sending it when the bar shows t0 instead is a race: the bar is drawn from simulate's
+    # progress callback, outside its `except KeyboardInterrupt`, and a SIGINT landing there
+    # ends the run with no data at all; 17 of 30 runs did.)
+    import pty
+    import termios
+
+    t0 = load_scenario("paper").trajectory.t0
+    t_end = t0 + 50.0
     out = tmp_path / "run"
-    proc = _start_dock(out)
-    time.sleep(1.0)
-    assert proc.poll() is None, "the run ended before it could be interrupted"
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    cmd = [sys.executable, "-c", _REPORTING_CHILD, str(t0), "dock", "--out", str(out)]
+    cmd += ["--no-html", "--set", f"trajectory.t_end={t_end}", "--set", "adaptive.F_lim=1e6"]
+    master, slave = pty.openpty()
+    termios.tcsetwinsize(slave, (24, 120))  # a terminal's size (0 x 0 would hide the bar)
+    try:
+        proc = subprocess.Popen(
+            cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=slave, env=_env()
+        )
+    finally:
+        os.close(slave)
+    try:
+        deadline = time.monotonic() + 120
+        before, eof = _read_until(master, deadline, lambda text: DOCKING_STARTED in text)
+        assert not eof, f"the run ended before docking started: {before!r}"
+        proc.send_signal(signal.SIGINT)
+        after, _ = _read_until(master, deadline)
+        proc.wait(timeout=max(deadline - time.monotonic(), 0.1))
+        stdout = proc.stdout.read().decode()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+        os.close(master)
+    err = before + after
+    assert BAR_PROGRESS.search(before), before  # the bar was on
     assert proc.returncode == 130, err
-    assert "Traceback" not in err and "interrupted" in err
-    _check_outputs_complete(out)
+    assert "Traceback" not in err + stdout
+    assert "interrupted by the user; the partial run is written to" in after
+    names = _check_outputs_complete(out)
+    assert {"trajectory.csv", "trajectory.npz", "summary.json"} <= set(names), names
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["reason"] == "interrupted by the user"
+    assert summary["t_fail"] == t0  # in the docking piece, which starts at t0
+    # The data: every sample of the grasp phase (sampled every sample_dt), nothing after.
+    rows = read_csv(out / "trajectory.csv")
+    dt_sample = summary["scenario_values"]["solver"]["sample_dt"]
+    assert t0 - 2 * dt_sample <= float(rows[-1][0]) <= t0
 
 
-def test_sigint_while_writing_leaves_only_complete_files(tmp_path):
+def test_sigint_while_writing_leaves_only_complete_files(tmp_path, monkeypatch, capfd):
+    # In-process and deterministic: Ctrl-C (SIGINT to this process) arrives while the run's
+    # data is being written, after its first file is in place. The CLI holds it until the
+    # data is written whole (cli._sigint_deferred), then stops: 130, no figures (they come
+    # after the data), every file complete and none of the older run's summary left.
+    from ffdock.simulate import Result
+
     out = tmp_path / "run"
     out.mkdir()
     (out / "summary.json").write_text('{"status": "ok", "stale": true}\n')  # an older run
-    proc = _start_dock(out)
-    deadline = time.monotonic() + 120
-    while not (out / "trajectory.csv").exists() and proc.poll() is None:
-        assert time.monotonic() < deadline
-        time.sleep(0.002)
-    alive = proc.poll() is None
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode in ((130, 0) if alive else (0,)), err
-    assert "Traceback" not in err
+    real_save, real_replace = Result.save, os.replace
+    renames = []  # files put in place by Result.save (atomic writes end with os.replace)
+
+    def replace(src, dst):
+        real_replace(src, dst)
+        renames.append(Path(dst).name)
+        if len(renames) == 1:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    def save(self, directory):
+        with monkeypatch.context() as patch:
+            patch.setattr(os, "replace", replace)
+            return real_save(self, directory)
+
+    monkeypatch.setattr(Result, "save", save)
+    try:
+        code = cli.main(["dock", "--out", str(out), "--quiet", "--no-html"])
+    except KeyboardInterrupt:
+        pytest.fail("Ctrl-C while writing escaped cli.main instead of being deferred")
+    err = capfd.readouterr().err
+    assert code == 130, err
+    assert err == "ffdock: interrupted; files already written are complete\n"
+    # The signal came after the first file and the write went on to the last.
+    assert renames == ["trajectory.csv", "trajectory.npz", "summary.json"]
     names = _check_outputs_complete(out)
-    # The finished run's data is written whole (Ctrl-C waits for it), never the old
-    # summary beside the new data.
-    assert {"trajectory.csv", "trajectory.npz", "summary.json"} <= set(names)
-    assert "stale" not in json.loads((out / "summary.json").read_text())
+    assert set(names) == {"trajectory.csv", "trajectory.npz", "summary.json"}, names
+    summary = json.loads((out / "summary.json").read_text())
+    assert "stale" not in summary and summary["status"] == "ok"
