@@ -167,7 +167,7 @@ def position_scale(qm):
 
     Forward kinematics adds the base position and the arm's terms, and a lever arm in
     a Jacobian is a difference of such world positions, so both are computed to about
-    an ulp of S (the central differences below stay within 0.75 eps S / h over 300
+    an ulp of S (the central differences below stay within 0.75 eps S / h over 500
     further seeded draws, and within 0.52 on the tests' own).
     """
     return np.abs(qm[:2]).max() + REACH
@@ -303,7 +303,7 @@ def test_aba_equals_crba_solve_and_mass_matrix_is_spd(robot):
         # ABA (O(n) recursions) against an LU solve with M from CRBA: each solves M a = b
         # with a backward error of a few eps, so their normwise relative difference is at
         # most eps cond(M), measured here: cond(M) = 860 to 2600 over these draws, a budget
-        # of 1.9e-13 to 5.8e-13. Measured: <= 1.7e-15, at most 0.0032 of its draw's budget.
+        # of 1.9e-13 to 5.8e-13. Measured: <= 1.2e-15, at most 0.0032 of its draw's budget.
         assert np.linalg.norm(got - ref) <= EPS * np.linalg.cond(M) * np.linalg.norm(ref)
 
 
