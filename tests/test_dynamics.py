@@ -9,6 +9,7 @@ substitution explicitly.
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, seed, settings
 from hypothesis import strategies as st
@@ -18,6 +19,8 @@ import ffdock
 from ffdock import dynamics as dy
 
 R_BASE, L1, L2, L3, L4 = 0.12, 0.4, 0.3, 0.4, 0.3
+REACH = R_BASE + L1 + L2  # = R_BASE + L3 + L4: base centre to a stretched arm's tip, m
+EPS = np.finfo(float).eps
 c, s = np.cos, np.sin
 
 
@@ -159,12 +162,40 @@ def test_tip_jacobians_equal_eqs_5_6(robot, cfg):
     np.testing.assert_array_equal(JR[:, other], 0.0)
 
 
+def position_scale(qm):
+    """S, m: the largest partial sum in a tip's world coordinates, |base position| + reach.
+
+    Forward kinematics adds the base position and the arm's terms, and a lever arm in
+    a Jacobian is a difference of such world positions, so both are computed to about
+    an ulp of S (the central differences below stay within 0.75 eps S / h over 500
+    further seeded draws, and within 0.52 on the tests' own).
+    """
+    return np.abs(qm[:2]).max() + REACH
+
+
+def angular_rate_bound(robot, tip, rates):
+    """Omega, rad/s: a bound on the rate of every angle a tip's Jacobian depends on.
+
+    The angles are phi, phi +- theta_shoulder and phi +- theta_shoulder +- theta_elbow,
+    so their rates are at most |phi dot| plus the sum of the arm's |theta dot|.
+    """
+    return abs(rates[2]) + np.abs(rates[robot.arm_dofs[robot.tip_index(tip)]]).sum()
+
+
 def test_tip_jacobian_equals_central_differences(robot):
+    # Budget of the central difference (f(q + h e_k) - f(q - h e_k)) / (2 h) of the tip
+    # position f, per entry:
+    # - truncation h^2/6 |f'''|: f is a sum of terms l cos(angle), each angle with slope 0
+    #   or +-1 in q_k, so |f'''| <= r + l1 + l2 = REACH; 1.4e-13 m at h = 1e-6;
+    # - round-off eps S / h: f(q +- h e_k), and q +- h e_k themselves, are rounded to about
+    #   an ulp of S (position_scale), and their difference is divided by 2 h; <= 4.0e-10.
+    # Measured: 1.4e-10, at most 0.52 of its draw's budget.
     rng = np.random.default_rng(1)
     data = robot.data()
     h = 1e-6
     for _ in range(10):
         qm = rng.uniform(-1, 1, robot.nv)
+        budget = h**2 / 6 * REACH + EPS * position_scale(qm) / h
         for tip in robot.tips:
             J = dy.tip_jacobian(robot, data, dy.configuration(robot, qm), tip)
             fd = np.empty_like(J)
@@ -174,11 +205,25 @@ def test_tip_jacobian_equals_central_differences(robot):
                 plus = dy.tip_position(robot, data, dy.configuration(robot, qm + e), tip)
                 minus = dy.tip_position(robot, data, dy.configuration(robot, qm - e), tip)
                 fd[:, k] = (plus - minus) / (2 * h)
-            # Central differences: truncation O(h^2) ~ 1e-12, round-off eps/h ~ 1e-10.
-            np.testing.assert_allclose(J, fd, atol=1e-8)
+            assert np.abs(J - fd).max() <= budget, tip
 
 
 def test_jacobian_time_derivative_equals_central_differences(robot):
+    # Both forms of J dot against central differences of J along a motion through q with
+    # the velocity given, per entry:
+    # - world form: J_world(qm + t xi), xi constant (a straight line in the paper's qm);
+    # - Pinocchio's form (world=False): J_pin(pin.integrate(q, t v)), v constant: the base
+    #   moves with a constant body-frame twist, the joints at constant rates. J dot is the
+    #   derivative at t = 0, which depends only on q(0) = q and q'(0) = v.
+    # Budget, as for the Jacobian above:
+    # - truncation h^2/6 |f'''|: the entries are sums of terms a trig(angle) with sum |a| <= 1
+    #   (the world form's phi column: the lever arms, <= REACH; Pinocchio's base columns:
+    #   R(phi)), each angle at a rate <= Omega (angular_rate_bound), so |f'''| <= Omega^3;
+    #   <= 4.5e-12 at h = 1e-6, Omega <= 3;
+    # - round-off eps S / h: the entries are lever arms, differences of world positions of
+    #   size S, and the perturbed configurations are rounded to about an ulp of S too.
+    # Measured: 1.6e-10 (world) and 1.4e-10 (Pinocchio's), at most 0.48 and 0.45 of the
+    # budget of their draw.
     rng = np.random.default_rng(2)
     data = robot.data()
     h = 1e-6
@@ -186,19 +231,28 @@ def test_jacobian_time_derivative_equals_central_differences(robot):
         qm, xi = rng.uniform(-1, 1, robot.nv), rng.uniform(-1, 1, robot.nv)
         q = dy.configuration(robot, qm)
         v = dy.v_from_world(robot, q, xi)
+        S = position_scale(qm)
         for tip in robot.tips:
-            # Along qm(t) = qm + t xi (xi constant), d/dt J_world(q(t)) is the world form.
+            budget = h**2 / 6 * angular_rate_bound(robot, tip, xi) ** 3 + EPS * S / h
             Jp = dy.tip_jacobian(robot, data, dy.configuration(robot, qm + h * xi), tip)
             Jm = dy.tip_jacobian(robot, data, dy.configuration(robot, qm - h * xi), tip)
             dJ = dy.tip_jacobian_time_derivative(robot, data, q, v, tip)
-            np.testing.assert_allclose(dJ, (Jp - Jm) / (2 * h), atol=1e-8)  # as above
-            # Pinocchio's form: d/dt J_pin along the motion with v constant equals
-            # the classical tip acceleration at v_dot = 0 divided out, i.e. dJ_pin @ v.
-            dJp = dy.tip_jacobian_time_derivative(robot, data, q, v, tip, world=False)
+            assert np.abs(dJ - (Jp - Jm) / (2 * h)).max() <= budget, tip
+
+            Jp = dy.tip_jacobian(
+                robot, data, pin.integrate(robot.model, q, h * v), tip, world=False
+            )
+            Jm = dy.tip_jacobian(
+                robot, data, pin.integrate(robot.model, q, -h * v), tip, world=False
+            )
+            dJ_pin = dy.tip_jacobian_time_derivative(robot, data, q, v, tip, world=False)
+            assert np.abs(dJ_pin - (Jp - Jm) / (2 * h)).max() <= budget, tip
+            # And J_pin is the Jacobian of Pinocchio's v: J_pin v is the tip velocity of
+            # forward kinematics (no Jacobian involved), to the round-off of nv products
+            # of lever arms of size S with v_k: eps S sum |v_k| (measured: 0.42 of it).
             J_pin = dy.tip_jacobian(robot, data, q, tip, world=False)
-            J_w = dy.tip_jacobian(robot, data, q, tip)
-            np.testing.assert_allclose(J_pin @ v, J_w @ xi, atol=1e-13)  # same tip velocity
-            assert dJp.shape == J_pin.shape
+            vt = dy.tip_velocity(robot, data, q, v, tip)
+            assert np.abs(J_pin @ v - vt).max() <= EPS * S * np.abs(v).sum(), tip
 
 
 def test_paper_coordinates_round_trip_by_name(robot):
@@ -246,8 +300,11 @@ def test_aba_equals_crba_solve_and_mass_matrix_is_spd(robot):
         tau += dy.tip_forces_to_generalized(robot, data, q, forces)
         ref = np.linalg.solve(M, tau - dy.nonlinear_effects(robot, data, q, v))
         got = dy.forward_dynamics(robot, data, q, v, tau_j, forces)
-        # 1e-10 relative: two O(n^3)-free algorithms, condition number of M ~ 1e4.
-        np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-10)
+        # ABA (O(n) recursions) against an LU solve with M from CRBA: each solves M a = b
+        # with a backward error of a few eps, so their normwise relative difference is at
+        # most eps cond(M), measured here: cond(M) = 860 to 2600 over these draws, a budget
+        # of 1.9e-13 to 5.8e-13. Measured: <= 1.2e-15, at most 0.0032 of its draw's budget.
+        assert np.linalg.norm(got - ref) <= EPS * np.linalg.cond(M) * np.linalg.norm(ref)
 
 
 def test_mass_matrix_kinetic_energy_matches_pinocchio(robot):
@@ -303,6 +360,23 @@ def _free_floating(robot, qm0, xi0, t_end=2.0, rtol=1e-10):
     return sol
 
 
+def root_momentum(q, p, L):
+    """A world momentum (p, L about the origin) as the planar root's generalised momentum.
+
+    The base-frame force and the torque about the base centre: (R(phi)^T p_xy,
+    L_z - (r x p)_z) with r the base position, the right-hand side of
+    M_bb v_b + M_bm theta_dot for that momentum.
+    """
+    c_phi, s_phi = q[2], q[3]
+    return np.array(
+        [
+            c_phi * p[0] + s_phi * p[1],
+            -s_phi * p[0] + c_phi * p[1],
+            L[2] - (q[0] * p[1] - q[1] * p[0]),
+        ]
+    )
+
+
 QM0 = np.array([0.1, -0.2, 0.3, *np.radians([30, 35, 30, 35])])
 
 
@@ -315,7 +389,7 @@ def test_momentum_is_conserved_and_generalized_jacobian_predicts_tips(robot, sta
     data = robot.data()
     nv = robot.nv
     ts = np.linspace(0, 2.0, 41)
-    moments, coms, tips_err, tip_scale = [], [], [], []
+    moments, coms, tips_err, tips_budget = [], [], [], []
     h0 = None
     for t in ts:
         x = sol.sol(t)
@@ -324,20 +398,35 @@ def test_momentum_is_conserved_and_generalized_jacobian_predicts_tips(robot, sta
         coms.append(dy.center_of_mass(robot, data, q))
         moments.append(np.concatenate([p[:2], [L[2]]]))
         h0 = (p, L) if h0 is None else h0
+        dh_b = root_momentum(q, h0[0] - p, h0[1] - L)
+        Mbb = dy.mass_matrix(robot, data, q)[: robot.nb, : robot.nb]
         for tip in robot.tips:
             J_star, drift = dy.generalized_jacobian(robot, data, q, tip, h0)
             vt = dy.tip_velocity(robot, data, q, v, tip)
             tips_err.append(np.abs(J_star @ v[robot.nb :] + drift - vt).max())
-            tip_scale.append(np.abs(vt).max())
+            # The prediction uses the initial momentum h0, so it is off by the drift term of
+            # the momentum the integrator lost, J_b M_bb^-1 (h_b(h0) - h_b(h(t))): at most
+            # ||J_b M_bb^-1|| ||dh_b||, plus the round-off of the solves with M_bb (as in
+            # test_generalized_jacobian_drift_is_needed_when_moving). The momentum error
+            # enters through ||J_b M_bb^-1||, not times cond(M_bb) (4.9 to 6.0 here), which
+            # only scales the round-off.
+            J_b = dy.tip_jacobian(robot, data, q, tip, world=False)[:, : robot.nb]
+            gain = np.linalg.norm(np.linalg.solve(Mbb, J_b.T).T, 2)
+            round_off = (
+                EPS * np.linalg.cond(Mbb) * np.abs([*(J_star @ v[robot.nb :]), *drift]).sum()
+            )
+            tips_budget.append(gain * np.linalg.norm(dh_b) + round_off)
     moments = np.array(moments)
     # Momentum scale: what the base alone carries (it is what the arms exchange with it).
     base_p = 200.0 * np.abs(sol.y[nv : nv + 2]).max() + 40.0 * np.abs(sol.y[nv + 2]).max()
     scale = max(np.abs(moments[0]).max(), base_p)
     # 1e-9 relative = 10 x rtol: DOP853's global error on a linear function of the state.
     assert np.abs(moments - moments[0]).max() <= 1e-9 * scale
-    # Generalized Jacobian with the drift term: 1e-8 relative to the tip speeds
-    # (it solves M_bb, which carries the 1e-9 momentum error times cond(M_bb) ~ 10).
-    assert max(tips_err) <= 1e-8 * max(tip_scale)
+    # Generalized Jacobian with the drift term, from the initial momentum, within the
+    # budget above at every sample. Measured: 6.2e-12 m/s (rest), 1.7e-11 m/s (moving),
+    # up to 0.99 of their sample's budget: the error is the lost momentum's share, which
+    # the norm bound nearly attains. A wrong J_star or drift is off by ~0.1 m/s.
+    assert all(e <= b for e, b in zip(tips_err, tips_budget, strict=True))
     if start == "rest":
         coms = np.array(coms)
         # CoM stays put to 1e-9 m (position error of the integrator at rtol 1e-10).
@@ -348,14 +437,19 @@ def test_momentum_is_conserved_and_generalized_jacobian_predicts_tips(robot, sta
 
 def test_generalized_jacobian_drift_is_needed_when_moving(robot):
     # SpaceDyn's calc_gj drops the drift; with non-zero momentum that is wrong by
-    # much more than the tolerance above, so the drift term is exercised.
+    # much more than the tolerance, so the drift term is exercised.
     data = robot.data()
     q = dy.configuration(robot, QM0)
     v = np.array([0.2, -0.1, 0.3, 0.5, -0.4, 0.2, 0.1])
     h = dy.momentum(robot, data, q, v)
     J_star, drift = dy.generalized_jacobian(robot, data, q, "right_tip", h)
     vt = dy.tip_velocity(robot, data, q, v, "right_tip")
-    np.testing.assert_allclose(J_star @ v[3:] + drift, vt, atol=1e-12)
+    # With the state's own momentum the identity is exact but for round-off: J_star and
+    # the drift come out of solves with M_bb, relative error eps cond(M_bb) (cond = 4.9
+    # here), on terms of size |J_star theta_dot| + |drift|: 2.8e-16 m/s. Measured: 8.3e-17.
+    cond = np.linalg.cond(dy.mass_matrix(robot, data, q)[:3, :3])
+    budget = EPS * cond * np.abs([*(J_star @ v[3:]), *drift]).sum()
+    assert np.abs(J_star @ v[3:] + drift - vt).max() <= budget
     assert np.abs(drift).max() > 0.1
 
 
