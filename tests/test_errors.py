@@ -611,30 +611,6 @@ def _check_outputs_complete(out: Path) -> list[str]:
 #: The progress bar's "<n>/<total> s" (cli._dock's bar_format), n in simulated seconds.
 BAR_PROGRESS = re.compile(r"(\d+\.\d{3})/\d+\.\d{2} s \[")
 
-#: What the child below writes to its stderr when the docking phase's integration starts.
-DOCKING_STARTED = "<ffdock test: docking integration started>"
-
-#: `python -m ffdock ...` (sys.exit(cli.main(argv))), but scipy's solve_ivp, unchanged,
-#: first writes DOCKING_STARTED when it is called for a piece that starts at t0 or later.
-#: simulate() calls solve_ivp inside its `except KeyboardInterrupt`, so from that mark on a
-#: SIGINT is one during the integration; the progress bar, drawn between pieces, is not.
-_REPORTING_CHILD = f"""
-import os, sys
-import scipy.integrate
-
-real_solve_ivp = scipy.integrate.solve_ivp
-t0 = float(sys.argv[1])
-
-def solve_ivp(fun, t_span, *args, **kwargs):
-    if t_span[0] >= t0:
-        os.write(2, {DOCKING_STARTED!r}.encode())
-    return real_solve_ivp(fun, t_span, *args, **kwargs)
-
-scipy.integrate.solve_ivp = solve_ivp
-from ffdock import cli
-sys.exit(cli.main(sys.argv[2:]))
-"""
-
 
 def _read_until(fd: int, deadline: float, done=lambda text: False) -> tuple[str, bool]:
     """Read ``fd`` (a pty's master side) until ``done(text)`` or end of file, by ``deadline``.
@@ -669,20 +645,22 @@ def test_sigint_during_the_run_exits_130_without_traceback_or_partial_files(tmp_
     # `ffdock dock` in a subprocess with its stderr on a pseudo-terminal, so the CLI's
     # progress bar (tqdm, disable=None: on for a TTY) is drawn as a user would see it. With
     # F_lim out of reach force control never switches, so the docking phase is one solver
-    # piece, here 50 simulated seconds (seconds of computing). One SIGINT, sent once the
-    # child reports that piece's integration under way (_REPORTING_CHILD): the run must stop
-    # there, exit 130 and write the grasp phase it completed, whole and saying so.
-    # (Sending it when the bar shows t0 instead is a race: the bar is drawn from simulate's
-    # progress callback, outside its `except KeyboardInterrupt`, and a SIGINT landing there
-    # ends the run with no data at all; 17 of 30 runs did.)
+    # piece, here 1000 simulated seconds (about 25 s of computing; the bar moves at every
+    # solver step). One SIGINT, sent once the bar shows that piece under way (t0 + 10 s): the
+    # run must stop in it, exit 130 and write the grasp phase it completed, whole and saying so.
     import pty
     import termios
 
     t0 = load_scenario("paper").trajectory.t0
-    t_end = t0 + 50.0
+    t_end = t0 + 1000.0
     out = tmp_path / "run"
-    cmd = [sys.executable, "-c", _REPORTING_CHILD, str(t0), "dock", "--out", str(out)]
-    cmd += ["--no-html", "--set", f"trajectory.t_end={t_end}", "--set", "adaptive.F_lim=1e6"]
+    cmd = [sys.executable, "-m", "ffdock", "dock", "--out", str(out), "--no-html"]
+    cmd += ["--set", f"trajectory.t_end={t_end}", "--set", "adaptive.F_lim=1e6"]
+    cmd += ["--set", "solver.max_nfev=1000000000"]  # the long piece is not a step-size collapse
+
+    def docking(text):
+        return any(float(m) >= t0 + 10.0 for m in BAR_PROGRESS.findall(text))
+
     master, slave = pty.openpty()
     termios.tcsetwinsize(slave, (24, 120))  # a terminal's size (0 x 0 would hide the bar)
     try:
@@ -693,8 +671,8 @@ def test_sigint_during_the_run_exits_130_without_traceback_or_partial_files(tmp_
         os.close(slave)
     try:
         deadline = time.monotonic() + 120
-        before, eof = _read_until(master, deadline, lambda text: DOCKING_STARTED in text)
-        assert not eof, f"the run ended before docking started: {before!r}"
+        before, eof = _read_until(master, deadline, docking)
+        assert not eof, f"the run ended before the bar showed it docking: {before!r}"
         proc.send_signal(signal.SIGINT)
         after, _ = _read_until(master, deadline)
         proc.wait(timeout=max(deadline - time.monotonic(), 0.1))
@@ -726,7 +704,7 @@ def test_sigint_while_writing_leaves_only_complete_files(tmp_path, monkeypatch, 
     # data is being written, after its first file is in place. The CLI holds it until the
     # data is written whole (cli._sigint_deferred), then stops: 130, no figures (they come
     # after the data), every file complete and none of the older run's summary left.
-    from ffdock.simulate import Result
+    from ffdock.result import Result
 
     out = tmp_path / "run"
     out.mkdir()

@@ -152,6 +152,19 @@ def _switch(system, sol, guards, mode, x_new, switched_at, engaged, events) -> n
     return mode
 
 
+class _Progress:
+    """``progress(t)`` at the end of every accepted step, as an event that never fires."""
+
+    terminal, direction = False, 0.0
+
+    def __init__(self, progress) -> None:
+        self.progress = progress
+
+    def __call__(self, t, x) -> float:
+        self.progress(t)
+        return 1.0
+
+
 def simulate(scenario: Scenario, *, progress=None) -> Result:
     """Run the grasp and docking manoeuvre of ``scenario``.
 
@@ -159,7 +172,8 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
     ----------
     scenario : Scenario
     progress : callable, optional
-        Called as ``progress(t)`` after each piece with the simulated time reached.
+        Called as ``progress(t)`` with the simulated time reached (s) at the end of every
+        solver step and of every piece.
 
     Returns
     -------
@@ -191,6 +205,7 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
     nfev = n_pieces = 0
     names = system.robot.tips
     runaway, budget = _runaway_event(system), _Budget(system, sv.max_nfev)
+    step_ends = [] if progress is None else [_Progress(progress)]
 
     def result(status, message="", t_fail=None):
         t_s, X = rec.samples(system.size)
@@ -224,7 +239,7 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
                             method=sv.method,
                             rtol=sv.rtol,
                             atol=sv.atol,
-                            events=[*guards, runaway, budget],
+                            events=[*guards, *step_ends, runaway, budget],
                             dense_output=True,
                         )
                 except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
