@@ -59,7 +59,7 @@ class InstallError(FfdockError, RuntimeError):
 
 
 class RenderError(FfdockError, RuntimeError):
-    """A viewer or browser process failed (meshcat server, headless Chromium); also ``ffdock.viz.RenderError``."""
+    """The viewer failed (meshcat's server did not start or answer, a replay too large); also ``ffdock.viz.RenderError``."""
 
 
 class SimulationError(FfdockError, RuntimeError):
