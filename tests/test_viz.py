@@ -32,6 +32,7 @@ import ffdock.errors
 from ffdock import viz  # meshcat is in the test extra: no skip that could hide the browser test
 from ffdock.dynamics import q_from_paper, tip_position
 from ffdock.errors import InputError
+from ffdock.grasp import Face
 from ffdock.viz import live
 from ffdock.viz.scene import Scene, _object_box, _object_faces
 
@@ -85,30 +86,32 @@ def standin_run(robot, duration: float = 2.75, samples: int = 276):
     half = np.abs(tip[:, 0, 0] - tip[:, 1, 0]) / 2
     compression = np.repeat(np.maximum(width / 2 - half, 0.0)[:, None], 2, axis=1)
     tip_ref = tip + 0.02 * np.sin(3 * t)[:, None, None]
+    faces = (Face((1.0, 0.0), width / 2), Face((-1.0, 0.0), width / 2))
     return types.SimpleNamespace(
         t=t, q=q, tips=robot.tips, tip=tip, tip_ref=tip_ref, force=K_G * compression,
-        compression=compression, obj=obj, obj_width=width, F_lim=F_LIM, urdf=robot.source,
+        compression=compression, obj=obj, faces=faces, F_lim=F_LIM, urdf=robot.source,
     )  # fmt: skip
+
+
+def width(run) -> float:
+    """The stand-in object's uncompressed width along its x-axis, m."""
+    return run.faces[0].offset + run.faces[1].offset
 
 
 def test_standin_starts_where_the_paper_does(robot):
     run = standin_run(robot, samples=5)
     np.testing.assert_allclose(run.tip[0], [[0.5932, 0.4718], [-0.5932, 0.4718]], atol=2e-4)
-    assert run.obj_width == pytest.approx(1.1864, abs=2e-4)
+    assert width(run) == pytest.approx(1.1864, abs=2e-4)
 
 
 # --------------------------------------------------------------------------- the scene
 
 
-def test_object_faces_fall_back_to_obj_width_until_result_has_faces(robot):
-    run = standin_run(robot, samples=5)
-    plus, minus = _object_faces(run)
-    assert (plus.normal, plus.offset) == ((1.0, 0.0), run.obj_width / 2)
-    assert (minus.normal, minus.offset) == ((-1.0, 0.0), run.obj_width / 2)
-    faces = (types.SimpleNamespace(normal=(0.0, 1.0), offset=0.2, anchor=0.0),) * 2
-    assert _object_faces(types.SimpleNamespace(faces=faces, obj_width=9.0)) == faces
-    with pytest.raises(InputError, match="result: has neither faces nor obj_width"):
-        _object_faces(types.SimpleNamespace())
+def test_a_result_without_faces_is_refused_by_name(robot):
+    run = vars(standin_run(robot, samples=5))
+    run.pop("faces")
+    with pytest.raises(InputError, match="result: has no faces"):
+        _object_faces(types.SimpleNamespace(**run))
 
 
 def test_object_box_has_a_face_per_arm_moved_in_by_its_compression():
@@ -226,10 +229,10 @@ def test_replay_html_is_one_self_contained_file(robot, tmp_path):
         assert clips[path]["fps"] == 30
         tracks = {t["name"]: t for t in clips[path]["tracks"]}
         assert len(tracks[".position"]["keys"]) == frames
-    # The object's width follows the grasp: obj_width - c_right - c_left at the end, and
+    # The object's width follows the grasp: width - c_right - c_left at the end, and
     # the box stays centred on the object's pose (both grippers compress equally).
     tracks = {t["name"]: t["keys"] for t in clips["/meshcat/object"]["tracks"]}
-    squeezed = (run.obj_width - run.compression[-1].sum()) / run.obj_width
+    squeezed = (width(run) - run.compression[-1].sum()) / width(run)
     assert tracks[".scale"][0]["value"] == pytest.approx([1.0, 1.0, 1.0])
     assert tracks[".scale"][-1]["value"] == pytest.approx([squeezed, 1.0, 1.0], rel=1e-12)
     assert tracks[".position"][-1]["value"] == pytest.approx([*run.obj[-1, :2], 0.0], abs=1e-12)
@@ -258,7 +261,7 @@ def test_bad_inputs_are_named(robot, tmp_path, monkeypatch):
     wrong_tips = types.SimpleNamespace(**{**vars(run), "tips": ("left_tip", "right_tip")})
     with pytest.raises(InputError, match=r"result.tips: got \('left_tip', 'right_tip'\)"):
         viz.write_html(wrong_tips, tmp_path / "x.html", robot=robot)
-    one_face = types.SimpleNamespace(**vars(run), faces=_object_faces(run)[:1])
+    one_face = types.SimpleNamespace(**{**vars(run), "faces": _object_faces(run)[:1]})
     with pytest.raises(InputError, match="result.faces: has 1 entries; expected 2"):
         viz.write_html(one_face, tmp_path / "x.html", robot=robot)
     with pytest.raises(InputError, match=r"fps: got 0; expected a finite number > 0"):
@@ -375,7 +378,7 @@ def _expected(robot, run, k: int) -> dict[str, list[np.ndarray]]:
     pin.forwardKinematics(model, data, run.q[k])
     pin.updateGeometryPlacements(model, data, visuals, visual_data)
     x, y, _ = run.obj[k]  # the stand-in's object does not turn (phi = 0)
-    half = run.obj_width / 2 - run.compression[k]  # (n,): the faces, each moved in by its arm
+    half = width(run) / 2 - run.compression[k]  # (n,): the faces, each moved in by its arm
     faces = [x + half[0], x - half[1]]
     out = {"object": [np.array([x, y, 0.0])], "inside": [], "outside": []}
     for face, outward in zip(faces, (1.0, -1.0), strict=True):

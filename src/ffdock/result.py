@@ -123,11 +123,6 @@ class Result:
     """Wall time spent in :func:`ffdock.simulate.simulate`, s."""
 
     @property
-    def obj_width(self) -> float:
-        """Uncompressed width of the object along its x-axis, m: the first two faces' offsets."""
-        return float(self.faces[0].offset + self.faces[1].offset)
-
-    @property
     def friction_ratio(self) -> np.ndarray:
         """(N, n_arms) |F_t| / F, the friction coefficient a friction grasp would need (nan without force)."""
         with np.errstate(divide="ignore", invalid="ignore"):

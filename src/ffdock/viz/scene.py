@@ -25,8 +25,7 @@ attributes (time-major arrays, world frame, SI units, ``n`` arms): ``t`` (N,) s;
 (N, n, 2) actual and reference tip positions x, y, m; ``force`` (N, n) normal contact force,
 N; ``compression`` (N, n) gripper compression, m (negative: off the face); ``obj`` (N, 3)
 object pose x, y in m, phi in rad; ``F_lim`` force limit, N; ``urdf`` path of the robot's
-URDF; and ``faces`` (one per arm, see :func:`_object_faces`) or, until that lands,
-``obj_width`` (m).
+URDF; and ``faces``, the face each arm presses (:class:`ffdock.grasp.Face`).
 """
 
 from __future__ import annotations
@@ -76,32 +75,17 @@ def require_meshcat():
 # --------------------------------------------------------------------------- the run
 
 
-@dataclass(frozen=True, slots=True)
-class _Face:
-    """A contact face of the object, in its frame: as an entry of ``Result.faces``."""
-
-    normal: tuple[float, float]  # outward unit normal
-    offset: float  # m, from the object's centre to the face's plane
-    anchor: float = 0.0  # m, not read by the viewer
-
-
 def _object_faces(result: Any) -> tuple:
-    """The object's contact faces, one per arm in ``result.tips`` order.
+    """The object's contact faces, ``result.faces``: one per arm in ``result.tips`` order.
 
-    ``result.faces`` if the result has it; each entry has ``normal`` (outward unit normal
-    in the object's frame, 2-tuple), ``offset`` (m, from the object's centre to the face's
-    plane) and ``anchor`` (not read here).
+    Each has ``normal`` (outward unit normal in the object's frame, 2-tuple) and
+    ``offset`` (m, from the object's centre to the face's plane), as
+    :class:`ffdock.grasp.Face` has.
     """
     faces = getattr(result, "faces", None)
-    if faces is not None:
-        return tuple(faces)
-    # Fallback for today's Result, which has an object of width obj_width along its x-axis,
-    # pressed on its +x face by the first arm and on its -x face by the second.
-    # It goes when Result.faces lands (the simulator's refactor), with obj_width.
-    if not hasattr(result, "obj_width"):
-        raise InputError("result", "has neither faces nor obj_width", "expected either")
-    half = check_number("result.obj_width", result.obj_width, **POSITIVE) / 2
-    return (_Face((1.0, 0.0), half), _Face((-1.0, 0.0), half))
+    if faces is None:
+        raise InputError("result", "has no faces", "expected a Result with one Face per arm")
+    return tuple(faces)
 
 
 @dataclass(frozen=True, slots=True)
