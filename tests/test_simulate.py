@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -19,6 +20,7 @@ from expected import PAPER_CSV_HEADER
 from scipy.integrate import cumulative_simpson
 
 import ffdock
+from ffdock import dynamics as dy
 from ffdock.result import SERIES, Result
 from ffdock.scenario import load_scenario
 from ffdock.simulate import simulate
@@ -118,17 +120,38 @@ def test_paper_scenario_with_hunt_crossley_contacts_grasps_and_runs_to_the_end()
 # --------------------------------------------------------------------------- tracking
 
 
+def reference_tips(t, tip0, squeeze, tr):
+    """Eqs 16-19 integrated by hand: grasp at A along each squeeze direction until t0, then
+    the half circle (R / omega) (sin(omega tau), 1 - cos(omega tau)), tau = t - t0."""
+    omega = math.pi / (tr.t_end - tr.t0)
+    tau = np.maximum(t - tr.t0, 0.0)
+    grasp = tr.A * np.minimum(t, tr.t0)[:, None, None] * squeeze[None]
+    dock = (tr.R / omega) * np.stack([np.sin(omega * tau), 1.0 - np.cos(omega * tau)], axis=-1)
+    return tip0[None] + grasp + dock[:, None, :]
+
+
 def test_tip_tracking_error_under_3_cm_in_each_phase_and_arm(paper_run):
-    err = np.linalg.norm(paper_run.tip - paper_run.tip_ref, axis=-1)
-    np.testing.assert_array_equal(err, paper_run.tracking_error())
+    r = paper_run
+    # The tips from the recorded configurations by Pinocchio's forward kinematics, the
+    # references from Eqs 16-19 typed above: both independent of Result's own series.
+    robot = ffdock.load_robot(tips=r.tips)
+    data = robot.data()
+    tips = np.array([[dy.tip_position(robot, data, q, k) for k in r.tips] for q in r.q])
+    # The squeeze direction of each arm: from its tip towards the other's (two arms).
+    axis = (tips[0, 0] - tips[0, 1]) / np.linalg.norm(tips[0, 0] - tips[0, 1])
+    refs = reference_tips(r.t, tips[0], np.array([-axis, axis]), r.scenario.trajectory)
+    err = np.linalg.norm(tips - refs, axis=-1)
+    # Forward kinematics of the same q (round-off of O(1) m) and the reference's closed form
+    # evaluated in another order (round-off of A t0 and R / omega, O(0.1) m): 1e-14 m.
+    np.testing.assert_allclose(r.tracking_error(), err, rtol=0, atol=1e-14)
     for phase in ("grasp", "dock"):
-        sel = paper_run.phase == phase
+        sel = r.phase == phase
         assert sel.any()
-        for k, arm in enumerate(paper_run.tips):
+        for k, arm in enumerate(r.tips):
             worst = float(err[sel, k].max())
             assert worst < 0.03, f"{phase} {arm}: max tracking error {worst:.4f} m"
     # The reference starts on the actual tips (no initial offset).
-    np.testing.assert_allclose(paper_run.tip_ref[0], paper_run.tip[0], atol=1e-15)
+    np.testing.assert_allclose(refs[0], tips[0], atol=1e-15)
 
 
 # --------------------------------------------------------------------------- momentum

@@ -17,8 +17,10 @@ import pytest
 
 import ffdock
 from ffdock import cli
+from ffdock.cli import parse_vary
+from ffdock.plots import plot_force_band
 from ffdock.scenario import load_scenario
-from ffdock.sweep import BAND, columns, parse_vary, plot_force_band, sweep
+from ffdock.sweep import BAND, columns, sweep
 
 SRC = Path(ffdock.__file__).resolve().parents[1]
 MASSES = [1, 2, 5, 10, 20, 50, 100]
@@ -177,25 +179,24 @@ def _f(cell: str):
     return None if cell == "" else float(cell)
 
 
-def test_mass_sweep_has_seven_rows_each_in_band_or_flagged_with_why(mass_sweep):
+def test_mass_sweep_has_seven_rows_all_run_and_each_verdict_follows_its_figures(mass_sweep):
     code, out, stdout, stderr = mass_sweep
     rows = read_rows(out / "sweep.csv")
     assert [float(r["object.mass"]) for r in rows] == MASSES
+    # Every run finishes: the controller never reads the object's mass (MODEL.md section 2)
+    # and the paper's gains hold 1 to 100 kg (as the paper run at 10 kg and the 2 and 50 kg
+    # runs of tests/test_simulate.py show for three of them).
+    assert [r["status"] for r in rows] == ["ok"] * len(MASSES), [r["reason"] for r in rows]
+    assert code == 0 and "did not finish" not in stderr, stderr
     lo, hi = BAND
     for r in rows:
-        if r["status"] != "ok":
-            assert r["reason"] and r["in_band"] == "False", r
-        if r["status"] == "error":  # not run at all: no figures to check
-            assert r["why_not"].startswith("run error: "), r
-            continue
         # The flag agrees with the figures in the same row (the docking issue's band).
         t0 = float(r["t0"])
         firsts = [_f(r[f"first_time_at_F_lim_{a}"]) for a in "RL"]
         mins = [_f(r[f"dock_F_min_{a}"]) for a in "RL"]
         maxs = [_f(r[f"dock_F_max_{a}"]) for a in "RL"]
         expected = (
-            r["status"] == "ok"
-            and all(t is not None and t < t0 for t in firsts)
+            all(t is not None and t < t0 for t in firsts)
             and all(m is not None and m >= lo for m in mins)
             and all(m is not None and m <= hi for m in maxs)
             and r["grasp_lost"] == "False"
@@ -203,9 +204,9 @@ def test_mass_sweep_has_seven_rows_each_in_band_or_flagged_with_why(mass_sweep):
         )
         assert r["in_band"] == str(expected), r
         assert (r["why_not"] == "") == expected, r  # flagged exactly when not in band
-    failed = [r for r in rows if r["status"] != "ok"]
-    assert code == (3 if failed else 0), stderr
-    assert ("did not finish" in stderr) == bool(failed)
+    # The runs the simulator tests pin in band are in band here too.
+    in_band = {float(r["object.mass"]) for r in rows if r["in_band"] == "True"}
+    assert {2.0, 10.0, 50.0} <= in_band, in_band
 
 
 def test_mass_sweep_summary_names_the_runs_not_in_band_and_why(mass_sweep):

@@ -23,11 +23,19 @@ import re
 import signal
 import sys
 import threading
+import tomllib
 from pathlib import Path
 
-from .errors import FfdockError, InputError, SimulationError, SimulationInterrupted, show
+from .errors import (
+    FfdockError,
+    InputError,
+    ScenarioError,
+    SimulationError,
+    SimulationInterrupted,
+    show,
+)
 
-__all__ = ["main"]
+__all__ = ["main", "parse_vary"]
 
 EXIT_USAGE, EXIT_FAILED, EXIT_INTERRUPTED = 2, 3, 130
 
@@ -372,8 +380,55 @@ def _print_sweep(result, out: Path) -> None:
     print(f"  outputs  {out}")
 
 
+def _split_values(text: str) -> list[str]:
+    """Split on commas outside brackets, braces and quotes."""
+    parts, depth, quote, current = [], 0, "", []
+    for ch in text:
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append("".join(current))
+            current = []
+            continue
+        current.append(ch)
+    parts.append("".join(current))
+    return [p.strip() for p in parts]
+
+
+def _toml_value(raw: str) -> object:
+    try:
+        return tomllib.loads(f"v = {raw}")["v"]
+    except (tomllib.TOMLDecodeError, KeyError):
+        return raw
+
+
+def parse_vary(text: str) -> tuple[str, list]:
+    """Parse ``KEY=V1,V2,...`` from the command line; each value is read as a TOML value.
+
+    A value that is not TOML is a string (``solver.method=DOP853,RK45``); commas
+    inside brackets or quotes do not split (``robot.tips=["a","b"],["b","a"]``).
+    """
+    accepted = "expected KEY=V1,V2,..., e.g. object.mass=1,2,5,10"
+    shown = text if re.fullmatch(r"[A-Za-z0-9_.=,-]+", text) else show(text)
+    if "=" not in text:
+        raise ScenarioError(f"--vary {shown}", "has no '='", accepted)
+    key, raw = (part.strip() for part in text.split("=", 1))
+    if not key:
+        raise ScenarioError(f"--vary {shown}", "has an empty key", accepted)
+    items = _split_values(raw)
+    if not raw or any(not item for item in items):
+        raise ScenarioError(f"--vary {key}", f"has an empty value in {show(raw)}", accepted)
+    return key, [_toml_value(item) for item in items]
+
+
 def _sweep(args) -> int:
-    from .sweep import parse_vary, sweep
+    from .sweep import sweep
 
     _check_out(args.out)
     vary = {}

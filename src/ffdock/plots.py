@@ -13,6 +13,7 @@ canvas, so it runs headless.
 from __future__ import annotations
 
 import io
+import math
 from collections.abc import Callable
 from pathlib import Path
 
@@ -21,8 +22,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .io import atomic_write_bytes
+from .scenario import value_text
 
-__all__ = ["FIGURES", "figures", "plot_all"]
+__all__ = ["FIGURES", "figures", "plot_all", "plot_force_band"]
 
 _COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
 
@@ -243,3 +245,143 @@ def plot_all(result, directory: str | Path) -> list[Path]:
     if result.t.size < 2:
         return []
     return [_save(make(result), directory / name) for name, make in figures(result).items()]
+
+
+# --------------------------------------------------------------------------- sweeps
+
+#: SI units of the scenario keys a sweep may vary, for the axis labels.
+_UNITS = {
+    "initial.base_x": "m",
+    "initial.base_y": "m",
+    "initial.base_phi_deg": "deg",
+    "controller.K_c": "N/m",
+    "controller.R_c": "N s/m",
+    "controller.M_c": "kg",
+    "foundation.M_f": "kg",
+    "foundation.I_f": "kg m²",
+    "foundation.K_f": "N/m",
+    "foundation.R_f": "N s/m",
+    "force_limit.F_lim": "N",
+    "force_limit.K_GP": "1/N",
+    "force_limit.K_GI": "1/(N s)",
+    "force_limit.K_tau": "N/m",
+    "force_limit.R_tau": "N s/m",
+    "object.mass": "kg",
+    "object.inertia": "kg m²",
+    "contact.K_g": "N/m",
+    "contact.R_g": "N s/m",
+    "contact.K_p": "N/m",
+    "contact.R_p": "N s/m",
+    "contact.crush_limit": "N",
+    "trajectory.t0": "s",
+    "trajectory.t_end": "s",
+    "trajectory.A": "m/s",
+    "trajectory.R": "m/s",
+    "solver.sample_dt": "s",
+}
+
+
+def plot_force_band(result, key: str):
+    """The docking force band (min..max per arm) of every run of a sweep against ``key``'s values.
+
+    ``result`` is a :class:`ffdock.sweep.SweepResult`.
+
+    Returns a matplotlib ``Figure`` (Agg canvas, no pyplot state).
+    """
+    fig = Figure(figsize=(7.5, 4.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    values = result.vary[key]
+    numeric = all(
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in values
+    )
+    # Beyond what a log axis can hold with margins, the values are shown as categories.
+    numeric = numeric and max(abs(v) for v in values) < 1e100
+    log = numeric and all(v > 0 for v in values) and max(values) / min(values) >= 20
+    if log and max(values) / min(values) > 1e30:
+        numeric = log = False
+    # The arms' bars side by side around each value: arm k shifted by spread[k] in [-1, 1].
+    n_arms = len(result.labels)
+    spread = [1.0 - 2.0 * k / (n_arms - 1) if n_arms > 1 else 0.0 for k in range(n_arms)]
+    if numeric:
+        span = (max(values) - min(values)) or 1.0
+
+        def place(v, k):
+            if log:
+                return v * 1.04 ** spread[k]
+            return v + 0.008 * spread[k] * span
+
+    else:
+        position = {value_text(v): i for i, v in enumerate(values)}
+
+        def place(v, k):
+            return position[value_text(v)] + 0.08 * spread[k]
+
+    lo, hi = result.band
+    ax.axhspan(lo, hi, color="tab:green", alpha=0.12, label=f"band [{lo:g}, {hi:g}] N")
+    f_lims = {r["F_lim"] for r in result.rows if r["F_lim"] is not None}
+    if len(f_lims) == 1:
+        (f_lim,) = f_lims
+        ax.axhline(f_lim, color="k", ls="--", lw=1, label=f"F_lim = {f_lim:g} N")
+    colours = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
+    for k, arm in enumerate(result.labels):
+        rows = [r for r in result.rows if r[f"dock_F_min_{arm}"] is not None]
+        xs = [place(r[key], k) for r in rows]
+        ax.vlines(
+            xs,
+            [r[f"dock_F_min_{arm}"] for r in rows],
+            [r[f"dock_F_max_{arm}"] for r in rows],
+            color=colours[k % len(colours)],
+            lw=3,
+            alpha=0.8,
+            label=f"arm {arm}: min..max",
+        )
+        ax.plot(
+            xs, [r[f"dock_F_mean_{arm}"] for r in rows], "o", color=colours[k % len(colours)], ms=4
+        )
+        if len(f_lims) > 1:
+            ax.plot(
+                xs, [r["F_lim"] for r in rows], "_", color="k", ms=10, label="F_lim" if k else None
+            )
+    blended = ax.get_xaxis_transform()
+    out = [r for r in result.rows if r["status"] == "ok" and not r["in_band"]]
+    bad = [r for r in result.rows if r["status"] not in ("ok", "pending")]
+    if out:
+        ax.plot(
+            [place(r[key], 0) for r in out],
+            [0.04] * len(out),
+            "v",
+            color="tab:orange",
+            ms=8,
+            transform=blended,
+            label="not in band (why_not in sweep.csv)",
+        )
+    if bad:
+        ax.plot(
+            [place(r[key], 0) for r in bad],
+            [0.04] * len(bad),
+            "X",
+            color="k",
+            ms=8,
+            transform=blended,
+            label="run failed or not run (reason in sweep.csv)",
+        )
+    if log:
+        ax.set_xscale("log")
+    if not numeric:
+        ax.set_xticks(range(len(values)), [value_text(v) for v in values])
+    unit = _UNITS.get(key.replace("adaptive.", "force_limit.", 1)) or (
+        "deg" if key.startswith("initial.joints_deg.") else ""
+    )
+    counts = result.counts()
+    ax.set(
+        xlabel=f"{key} ({unit})" if unit else key,
+        ylabel="normal gripping force while docking (N)",
+        title=(
+            f"Docking force band against {key}: {counts['in_band']} of {counts['runs']} runs "
+            "in band"
+        ),
+    )
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small", loc="best")
+    return fig

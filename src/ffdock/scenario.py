@@ -64,6 +64,7 @@ __all__ = [
     "parse_override",
     "scenario_from_dict",
     "scenario_to_dict",
+    "value_text",
 ]
 
 #: Scenarios shipped with ffdock, by name.
@@ -299,6 +300,20 @@ def _dotted(text: object) -> str:
     """An override's key as typed, quoted if it holds more than key characters (one line)."""
     text = str(text)
     return text if _DOTTED_KEY.fullmatch(text) else json.dumps(text)
+
+
+def value_text(value: object) -> str:
+    """A value as written on the command line (TOML-like), for messages and CSV cells."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, str | int):
+        return str(value)
+    try:
+        return json.dumps(value)
+    except (TypeError, ValueError):
+        return str(value)
 
 
 def _as_float(where: str, value: object) -> float:
