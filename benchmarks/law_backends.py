@@ -15,7 +15,7 @@ the same order: plain Python (the reference), numba (``@njit(cache=True)`` on
 that very function, so ``NUMBA_DISABLE_JIT=1`` gives the Python one back) and
 Cython (:data:`CYTHON_SOURCE`: a ``cdef ... noexcept nogil`` function returning
 a C struct, behind a thin ``def`` returning a tuple), built by this script into
-a temporary directory as ``hatch_build.py`` builds ``ffdock._rhs``
+a temporary directory as ``hatch_build.py`` builds ffdock's extensions
 (``cythonize`` then setuptools' ``build_ext``, default compiler flags). A self
 check first asserts that the three give bit-identical outputs.
 
