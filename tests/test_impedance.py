@@ -731,3 +731,20 @@ def test_admittance_bode_example_writes_png_and_csv(tmp_path):
         ref = eq1(sel[:, 0], imp.ControllerParams(alpha=alpha), found, gamma)
         np.testing.assert_allclose(sel[:, 3], np.abs(ref), rtol=1e-6)
         np.testing.assert_allclose(sel[:, 4], np.angle(ref), atol=1e-6)
+
+
+# --------------------------------------------------------------------------- the force sensor
+
+
+def test_the_sensor_is_ideal_by_default_and_otherwise_a_first_order_lag():
+    ideal = imp.SensorParams()
+    assert ideal.tau == 0.0 and ideal.STATES == ()
+    assert imp.sensed_force(ideal, 37.5) == (37.5, 0.0)  # F_s = F; its rate is not known
+    lag = imp.SensorParams(tau=0.002)
+    assert lag.STATES == ("F_s",)
+    # tau F_s_dot = F - F_s: at F = 40 N, F_s = 30 N, tau = 2 ms the rate is 5000 N/s, and
+    # the sensor reads its state (values exact in binary but for 10 / 0.002).
+    sensed, rate = imp.sensed_force(lag, 40.0, 30.0)
+    assert sensed == 30.0 and rate == pytest.approx(5000.0, rel=1e-15)
+    with pytest.raises(ffdock.InputError, match=r"SensorParams\.tau: got -0\.001"):
+        imp.SensorParams(tau=-0.001)

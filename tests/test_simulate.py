@@ -469,3 +469,33 @@ def test_evaluation_budget_stops_the_run_where_it_ran_out_and_keeps_it(paper_run
     # The budget is checked at step ends: one DOP853 step with its dense output
     # (12 + 3 evaluations) can overrun it, no more.
     assert budget < part.nfev <= budget + 15
+
+
+def test_a_lagging_sensor_reads_the_first_order_lag_of_the_contact_force():
+    # tau F_s_dot = F - F_s, integrated here sample to sample exactly for a force linear
+    # between the 1 ms samples (first-order hold). On each interval the hold is wrong by at
+    # most eps_i = h^2 / 8 |F''| (F'' from the samples' second differences there), and the
+    # lag carries that error as it carries a force: E_{i+1} <= decay E_i + (1 - decay) eps_i.
+    tau = 0.05  # s: 50 samples, so the lag is resolved
+    r = simulate(load_scenario("paper", {"sensor.tau": tau}))
+    assert r.status == "ok"
+    F, sensed, t = r.force, r.series["sensor.force"], r.t
+    h = np.diff(t)[:, None]
+    decay = np.exp(-h / tau)
+    held = np.empty_like(F)
+    held[0] = 0.0  # the sensor starts at the force at t = 0: zero, the tips just touching
+    for i in range(t.size - 1):
+        slope = (F[i + 1] - F[i]) / h[i]
+        # F_s(t_i + h) for F(s) = F_i + slope (s - t_i): the exact convolution with the lag.
+        held[i + 1] = decay[i] * held[i] + (1 - decay[i]) * (F[i] - tau * slope) + slope * h[i]
+    curvature = np.abs(np.diff(F, 2, axis=0)) / 8  # h^2 / 8 |F''| about each inner sample
+    eps = np.vstack([curvature[:1], np.maximum(curvature[:-1], curvature[1:]), curvature[-1:]])
+    bound = np.zeros_like(F)
+    for i in range(t.size - 1):
+        bound[i + 1] = decay[i] * bound[i] + (1 - decay[i]) * eps[i]
+    # F_s is a solver state: add one unit of its tolerance, rtol |F_s| + atol.
+    sv = r.scenario.solver
+    excess = np.abs(sensed - held) - bound - (sv.rtol * np.abs(sensed) + sv.atol)
+    assert excess.max() <= 0.0, (excess.max(), int(np.argmax(excess.max(axis=1))))
+    # Not vacuous: the lag is visible (tens of newtons per second of rise, times 50 ms).
+    assert np.abs(sensed - F).max() > 0.5

@@ -101,11 +101,18 @@ def oracle_rhs(system, t, x, mode):
         F = normal_law(sc.contact, delta, delta_dot) if active else 0.0
         F_t = -(sc.contact.K_p * s + sc.contact.R_p * s_dot) if active else 0.0
         forces.append(F * nrm + F_t * tan)
-        # Eqs 14-15, the paper's force-limit law.
+        # The sensor: ideal, or the first-order lag tau F_s_dot = F - F_s.
+        sensor = system.part("sensor", k)
+        if sc.sensor.tau > 0:
+            F_s = x[sensor.states.start]
+            dx[sensor.states.start] = (F - F_s) / sc.sensor.tau
+        else:
+            F_s = F
+        # Eqs 14-15, the paper's force-limit law, on the sensed force.
         fl, lim = sc.force_limit, system.part("force_limit", k)
         Y, swi = x[lim.states.start], mode[lim.modes.start]
-        gammas.append(1.0 - swi * (fl.K_ini + fl.K_GP * (F - fl.F_lim) + fl.K_GI * Y))
-        dx[lim.states.start] = swi * (-(fl.K_tau / fl.R_tau) * Y + (F - fl.F_lim))
+        gammas.append(1.0 - swi * (fl.K_ini + fl.K_GP * (F_s - fl.F_lim) + fl.K_GI * Y))
+        dx[lim.states.start] = swi * (-(fl.K_tau / fl.R_tau) * Y + (F_s - fl.F_lim))
     # Eqs 16-19.
     tr = sc.trajectory
     if mode[0] == 0:
@@ -195,6 +202,7 @@ SCENARIOS = {
     "other_object_and_gripper": {"object.mass": 2.0, "object.inertia": 0.3, "contact.K_g": 1e4},
     "no_foundation_drive": {"controller.beta": 0.0},
     "hunt_crossley": {"contact.law": "hunt_crossley", "contact.K": 900.0, "contact.n": 1.3},
+    "lagging_sensor": {"sensor.tau": 0.002},
 }
 
 
@@ -258,28 +266,33 @@ def test_the_paper_system_has_the_layout_its_parts_imply():
     kinds = [(p.kind, p.arm) for p in system.parts]
     assert kinds == [
         ("robot", None),
-        ("controller", 0), ("force_limit", 0), ("contact", 0),
-        ("controller", 1), ("force_limit", 1), ("contact", 1),
+        ("contact", 0), ("sensor", 0), ("force_limit", 0), ("controller", 0),
+        ("contact", 1), ("sensor", 1), ("force_limit", 1), ("controller", 1),
         ("object", None),
     ]  # fmt: skip
     sizes = {(p.kind, p.arm): p.states.stop - p.states.start for p in system.parts}
     # Robot: qm and v (nv = 7); controller: q_f, q_f_dot (3 each) and z (2); Eq 15's Y; the
-    # contact has no state; the object: pose and rate.
+    # contact and the ideal sensor have no state; the object: pose and rate.
     assert sizes[("robot", None)] == 14 and sizes[("object", None)] == 6
     assert [sizes[("controller", k)] for k in (0, 1)] == [8, 8]
     assert [sizes[("force_limit", k)] for k in (0, 1)] == [1, 1]
     assert [sizes[("contact", k)] for k in (0, 1)] == [0, 0]
+    assert [sizes[("sensor", k)] for k in (0, 1)] == [0, 0]
     assert system.size == 38
     # The blocks tile the state, in order, with no gap.
     stops = [p.states.start for p in system.parts[1:]] + [system.size]
     assert [p.states.stop for p in system.parts] == stops
-    # Modes: the phase, then per arm swi (Eq 14) and in contact.
+    # Modes: the phase, then per arm in contact and swi (Eq 14).
     assert system.n_modes == 5
     names = [(p.kind, p.arm, m) for p in system.parts for m in p.mode_names]
     assert names == [
-        ("force_limit", 0, "swi"), ("contact", 0, "in_contact"),
-        ("force_limit", 1, "swi"), ("contact", 1, "in_contact"),
+        ("contact", 0, "in_contact"), ("force_limit", 0, "swi"),
+        ("contact", 1, "in_contact"), ("force_limit", 1, "swi"),
     ]  # fmt: skip
+    # A lagging sensor adds its sensed force to each arm's state.
+    lagging = DockingSystem(load_scenario("paper", {"sensor.tau": 0.002}))
+    assert lagging.size == 40
+    assert [p.state_names for p in lagging.parts_of("sensor")] == [("F_s",), ("F_s",)]
     events = {(g.on, g.off) for g in system.guard_list}
     assert events == {("force_control_on", "force_control_off"), ("contact_on", "contact_lost"),
                       ("crush", "")}  # fmt: skip
@@ -419,7 +432,8 @@ def test_three_arm_layout_has_the_sizes_its_parts_imply(three_arm_scenario):
     system = DockingSystem(three_arm_scenario)
     nv = 3 + 6  # planar root and three 2-DOF arms
     assert system.robot.nv == nv and system.n_arms == 3
-    # Robot 2 nv; per arm a controller (2 x 3 + 2) and Eq 15's Y; the object 6.
+    # Robot 2 nv; per arm a controller (2 x 3 + 2) and Eq 15's Y (the ideal sensor has no
+    # state); the object 6.
     assert system.size == 2 * nv + 3 * (8 + 1) + 6
     assert system.n_modes == 1 + 3 * 2  # the phase; per arm swi and in contact
     assert len(system.guard_list) == 3 * 3  # per arm: F_lim, contact, crush

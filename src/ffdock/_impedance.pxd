@@ -1,11 +1,24 @@
 # cython: language_level=3
 """Declarations of :mod:`ffdock._impedance`, for the other compiled modules and users' own laws."""
 
+cdef struct Limit:
+    # What a force-limit law gives its arm's controller.
+    double gamma            # foundation compensation gain (Eq 14; 1: rigid tracking)
+    double v_corr           # reference velocity added along the arm's grasp normal n, m/s
+    double a_corr           # its rate, m/s^2 (what of it the law knows from the state)
+
+cdef class ForceSensor:
+    cdef readonly double tau
+    cdef readonly int n_state
+    cdef double measure(self, double force, const double* s, double* s_rate,
+                        double* force_rate) noexcept nogil
+
 cdef class ForceLimitLaw:
     cdef readonly int n_state, n_mode, n_guard, n_output
     cdef readonly double F_lim
-    cdef double gain(self, double force, const double* y, const int* mode, double* y_rate,
-                     double* guards, double* outputs) noexcept nogil
+    cdef void limit(self, double t, int phase, double force, double force_rate, const double* y,
+                    const int* mode, Limit* out, double* y_rate, double* guards,
+                    double* outputs) noexcept nogil
 
 cdef class PaperForceLimit(ForceLimitLaw):
     cdef readonly double K_ini, K_GP, K_GI, tau_r

@@ -2,8 +2,8 @@
 # cython: initializedcheck=False
 """The impedance controller, the virtual foundation and the force-limit laws, compiled.
 
-The one text of MODEL.md section 3; :mod:`ffdock.impedance` exposes it and the
-docking system's right-hand side (:mod:`ffdock._system`) runs it.
+The one text of MODEL.md section 3 (and of each arm's force sensor); :mod:`ffdock.impedance`
+exposes it and the docking system's right-hand side (:mod:`ffdock._system`) runs it.
 
 Per arm ``k`` (:class:`ImpedanceArm`), in the world frame and task dimension ``d``:
 
@@ -51,35 +51,79 @@ from scipy.linalg.cython_lapack cimport dgesv, dpotrf, dpotrs
 import numpy as np
 
 
+# --------------------------------------------------------------------------- force sensing
+
+
+cdef class ForceSensor:
+    """The force sensor of one arm: a first-order lag ``tau F_s_dot = F - F_s`` on the normal force.
+
+    ``tau = 0`` is the ideal sensor of the paper (``F_s = F``, no state); otherwise its
+    state is ``F_s``, N, which starts at the force at ``t = 0`` (zero: the tips touch
+    with no force).
+
+    Parameters
+    ----------
+    tau : float
+        Time constant, s (>= 0).
+    """
+
+    def __init__(self, *, double tau):
+        self.tau, self.n_state = tau, (1 if tau > 0.0 else 0)
+
+    cdef double measure(self, double force, const double* s, double* s_rate,
+                        double* force_rate) noexcept nogil:
+        """The sensed force; writes its state's rate and the sensed force's rate (N/s: exact
+        with a lag, 0 for the ideal sensor, whose rate would need the accelerations)."""
+        if self.n_state == 0:
+            force_rate[0] = 0.0
+            return force
+        s_rate[0] = (force - s[0]) / self.tau
+        force_rate[0] = s_rate[0]
+        return s[0]
+
+    def sense(self, double force, double state=0.0):
+        """:meth:`measure` from Python: ``(sensed force, its rate)``, N and N/s."""
+        cdef double rate, s_rate
+        cdef double sensed = self.measure(force, &state, &s_rate, &rate)
+        return sensed, rate
+
+
 # --------------------------------------------------------------------------- force limits
 
 
 cdef class ForceLimitLaw:
-    """Base of the force-limit laws: what sets the foundation compensation gain ``gamma``.
+    """Base of the force-limit laws: what keeps an arm's gripping force at its limit.
 
-    A law reads its arm's normal force ``F`` and its own state block ``y``
-    (``n_state`` entries) and modes (``n_mode``), and gives ``gamma``, the rate of
-    ``y``, its guard functions (``n_guard``: the solver stops where one crosses
-    zero) and its outputs (``n_output``, the first of which is ``gamma``).
+    A law reads its arm's sensed normal force ``F`` (and that force's rate, where the
+    sensor knows it), its own state block ``y`` (``n_state`` entries) and modes
+    (``n_mode``), and gives the arm's controller the foundation compensation gain
+    ``gamma`` (Eq 14) and a correction ``v_corr n`` of its reference velocity along
+    the grasp normal ``n`` (with its rate); it also gives the rate of ``y``, its guard
+    functions (``n_guard``: the solver stops where one crosses zero) and its outputs
+    (``n_output``, the first of which is ``gamma``).
     """
 
     def __init__(self, *, double F_lim, int n_state, int n_mode, int n_guard, int n_output):
         self.F_lim = F_lim
         self.n_state, self.n_mode, self.n_guard, self.n_output = n_state, n_mode, n_guard, n_output
 
-    cdef double gain(self, double force, const double* y, const int* mode, double* y_rate,
-                     double* guards, double* outputs) noexcept nogil:
-        """``gamma``; writes ``y_rate``, ``guards`` and ``outputs``."""
+    cdef void limit(self, double t, int phase, double force, double force_rate, const double* y,
+                    const int* mode, Limit* out, double* y_rate, double* guards,
+                    double* outputs) noexcept nogil:
+        """Fill ``out``, ``y_rate``, ``guards`` and ``outputs`` at time ``t`` in ``phase``."""
+        out.gamma, out.v_corr, out.a_corr = 1.0, 0.0, 0.0
         outputs[0] = 1.0
-        return 1.0
 
-    def evaluate(self, double force, y, mode):
-        """:meth:`gain` from Python: ``(gamma, y_rate, guards, outputs)`` at ``force`` (N).
+    def evaluate(self, double force, y, mode, double force_rate=0.0, double t=0.0,
+                 int phase=0):
+        """:meth:`limit` from Python: ``(gamma, y_rate, guards, outputs, v_corr, a_corr)``.
 
+        ``force`` (N) is the sensed normal force and ``force_rate`` (N/s) its rate;
         ``y`` and ``mode`` are sequences of the law's state and modes.
         """
         cdef double[::1] ys = np.ascontiguousarray(y, dtype=float).reshape(-1)
         cdef int[::1] ms = np.ascontiguousarray(mode, dtype=np.intc).reshape(-1)
+        cdef Limit out
         if ys.shape[0] != self.n_state or ms.shape[0] != self.n_mode:
             raise ValueError(f"{type(self).__name__}.evaluate: expected {self.n_state} "
                              f"state(s) and {self.n_mode} mode(s)")
@@ -89,11 +133,10 @@ cdef class ForceLimitLaw:
         cdef double[::1] r = rate
         cdef double[::1] g = guards
         cdef double[::1] o = outputs
-        cdef double gam = self.gain(force, &ys[0] if ys.shape[0] else NULL,
-                                    &ms[0] if ms.shape[0] else NULL,
-                                    &r[0] if r.shape[0] else NULL,
-                                    &g[0] if g.shape[0] else NULL, &o[0])
-        return gam, rate, guards, outputs
+        self.limit(t, phase, force, force_rate, &ys[0] if ys.shape[0] else NULL,
+                   &ms[0] if ms.shape[0] else NULL, &out, &r[0] if r.shape[0] else NULL,
+                   &g[0] if g.shape[0] else NULL, &o[0])
+        return out.gamma, rate, guards, outputs, out.v_corr, out.a_corr
 
 
 cdef class PaperForceLimit(ForceLimitLaw):
@@ -102,25 +145,26 @@ cdef class PaperForceLimit(ForceLimitLaw):
     ``gamma = 1 - swi [K_ini + K_GP (F - F_lim) + K_GI Y]`` and
     ``Y_dot = -tau_r Y + swi (F - F_lim)`` with ``swi`` its one mode (1: force
     control on) and ``Y`` its one state, held at 0 while ``swi = 0``. Its guard
-    is ``F - F_lim``: the switch of Eq 14. Its output is ``gamma``.
+    is ``F - F_lim``: the switch of Eq 14. Its output is ``gamma``. It does not
+    correct the reference.
     """
 
     def __init__(self, *, double F_lim, double K_ini, double K_GP, double K_GI, double tau_r):
         super().__init__(F_lim=F_lim, n_state=1, n_mode=1, n_guard=1, n_output=1)
         self.K_ini, self.K_GP, self.K_GI, self.tau_r = K_ini, K_GP, K_GI, tau_r
 
-    cdef double gain(self, double force, const double* y, const int* mode, double* y_rate,
-                     double* guards, double* outputs) noexcept nogil:
+    cdef void limit(self, double t, int phase, double force, double force_rate, const double* y,
+                    const int* mode, Limit* out, double* y_rate, double* guards,
+                    double* outputs) noexcept nogil:
         cdef double error = force - self.F_lim
-        cdef double gamma = 1.0
+        out.gamma, out.v_corr, out.a_corr = 1.0, 0.0, 0.0
         guards[0] = error
         if mode[0]:
-            gamma = 1.0 - (self.K_ini + self.K_GP * error + self.K_GI * y[0])
+            out.gamma = 1.0 - (self.K_ini + self.K_GP * error + self.K_GI * y[0])
             y_rate[0] = -self.tau_r * y[0] + error
         else:
             y_rate[0] = 0.0
-        outputs[0] = gamma
-        return gamma
+        outputs[0] = out.gamma
 
 
 # --------------------------------------------------------------------------- one arm

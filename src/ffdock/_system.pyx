@@ -6,7 +6,9 @@
 :class:`ffdock.system.DockingSystem` assembled, each at its block of the
 state: the robot and the arms' controllers (:class:`ffdock._impedance.LoopKernel`),
 each arm's contact (:class:`ffdock._grasp.Face` and :class:`ffdock._grasp.ContactLaw`),
-each arm's force-limit law (:class:`ffdock._impedance.ForceLimitLaw`), the
+force sensor (:class:`ffdock._impedance.ForceSensor`) and force-limit law
+(:class:`ffdock._impedance.ForceLimitLaw`, which may also correct the arm's reference
+along its grasp normal), the
 manoeuvre's references (:class:`PaperPath`, Eqs 16-19) and the object
 (:class:`ffdock._grasp.RigidBody`). It writes no physics of its own: it
 moves numbers between the parts.
@@ -15,8 +17,8 @@ Layouts (made by :mod:`ffdock.system`, checked here): the state ``x`` of
 ``size`` entries; the modes ``mode`` (``mode[0]`` the phase, then each arm's
 contact mode and its force-limit law's modes); the guard values (each arm's
 contact ``switch`` and ``normal - crush_limit``, then its law's guards) and the
-outputs (each arm's contact terms, :data:`ffdock._grasp.N_CONTACT_TERMS`, then
-its law's outputs).
+outputs (each arm's contact terms, :data:`ffdock._grasp.N_CONTACT_TERMS`, its sensed
+force, then its law's outputs).
 """
 
 from libc.math cimport cos, sin, isfinite
@@ -24,7 +26,7 @@ from libc.math cimport cos, sin, isfinite
 import numpy as np
 
 from ffdock._grasp cimport ContactLaw, ContactTerms, Face, Geometry, RigidBody, N_CONTACT_TERMS
-from ffdock._impedance cimport ForceLimitLaw, LoopKernel
+from ffdock._impedance cimport ForceLimitLaw, ForceSensor, ImpedanceArm, Limit, LoopKernel
 
 
 cdef class PaperPath:
@@ -103,28 +105,31 @@ cdef class DockingKernel:
     """
 
     cdef LoopKernel loop
-    cdef tuple faces, contacts, limits
+    cdef tuple faces, contacts, sensors, limits
     cdef RigidBody body
     cdef PaperPath path
     cdef readonly int n_arms, size, obj, n_mode
-    cdef int[::1] limit_state, contact_mode, limit_mode, contact_guard, limit_guard
-    cdef int[::1] contact_output, limit_output
+    cdef int[::1] sensor_state, limit_state, contact_mode, limit_mode, contact_guard, limit_guard
+    cdef int[::1] contact_output, sensor_output, limit_output
     cdef double[::1] forces, gammas, v_ref, a_ref, scratch
     cdef readonly object guards, outputs
     cdef double[::1] _guards, _outputs
 
-    def __init__(self, *, LoopKernel loop, tuple faces, tuple contacts, tuple limits,
-                 RigidBody body, PaperPath path, int size, int obj, int n_mode, limit_state,
-                 contact_mode, limit_mode, contact_guard, limit_guard, int n_guard,
-                 contact_output, limit_output, int n_output):
+    def __init__(self, *, LoopKernel loop, tuple faces, tuple contacts, tuple sensors,
+                 tuple limits, RigidBody body, PaperPath path, int size, int obj, int n_mode,
+                 sensor_state, limit_state, contact_mode, limit_mode, contact_guard, limit_guard,
+                 int n_guard, contact_output, sensor_output, limit_output, int n_output):
         cdef int n = loop.n_arms, k, most_state = 0, most_mode = 0, most_guard = 0, most_out = 0
         cdef ForceLimitLaw law
-        if loop.d != 2 or not (len(faces) == len(contacts) == len(limits) == n == path.n_arms):
+        if loop.d != 2 or not (len(faces) == len(contacts) == len(sensors) == len(limits) == n
+                               == path.n_arms):
             raise ValueError("DockingKernel: expected a planar loop and one face, contact law, "
-                             "force-limit law and reference per arm")
+                             "sensor, force-limit law and reference per arm")
         for k in range(n):
-            if not isinstance(faces[k], Face) or not isinstance(contacts[k], ContactLaw):
-                raise TypeError("DockingKernel: expected Face and ContactLaw objects")
+            if (not isinstance(faces[k], Face) or not isinstance(contacts[k], ContactLaw)
+                    or not isinstance(sensors[k], ForceSensor)):
+                raise TypeError("DockingKernel: expected Face, ContactLaw and ForceSensor objects")
+            most_state = max(most_state, (<ForceSensor>sensors[k]).n_state)
             law = <ForceLimitLaw?>limits[k]
             most_state = max(most_state, law.n_state)
             most_mode, most_guard = max(most_mode, law.n_mode), max(most_guard, law.n_guard)
@@ -132,8 +137,10 @@ cdef class DockingKernel:
         if not 2 * loop.nv <= obj <= size - 6:
             raise ValueError("DockingKernel: the object's block lies outside the state")
         self.loop, self.faces, self.contacts, self.limits = loop, faces, contacts, limits
+        self.sensors = sensors
         self.body, self.path = body, path
         self.n_arms, self.size, self.obj, self.n_mode = n, size, obj, n_mode
+        self.sensor_state = _ints("sensor_state", sensor_state, n, 0, size - most_state)
         self.limit_state = _ints("limit_state", limit_state, n, 0, size - most_state)
         self.contact_mode = _ints("contact_mode", contact_mode, n, 1, n_mode - 1)
         self.limit_mode = _ints("limit_mode", limit_mode, n, 1, n_mode - most_mode)
@@ -141,6 +148,7 @@ cdef class DockingKernel:
         self.limit_guard = _ints("limit_guard", limit_guard, n, 0, n_guard - most_guard)
         self.contact_output = _ints("contact_output", contact_output, n, 0,
                                     n_output - N_CONTACT_TERMS)
+        self.sensor_output = _ints("sensor_output", sensor_output, n, 0, n_output - 1)
         self.limit_output = _ints("limit_output", limit_output, n, 0, n_output - most_out)
         self.forces, self.v_ref, self.a_ref = np.zeros(2 * n), np.zeros(2 * n), np.zeros(2 * n)
         self.gammas, self.scratch = np.zeros(n), np.zeros(max(most_state, 1))
@@ -163,20 +171,26 @@ cdef class DockingKernel:
                              f"{mode.shape[0]}, expected {self.size} and {self.n_mode}")
         return 0
 
-    cdef void _arms(self, const double[::1] x, const int[::1] mode, const double* pos,
+    cdef void _arms(self, double t, const double[::1] x, const int[::1] mode, const double* pos,
                     const double* vel, double* dx) noexcept:
-        """Each arm's contact and force-limit law: ``forces``, ``gammas``, the guards, the
-        outputs and (where ``dx`` is not NULL) the laws' state rates."""
-        cdef int k, i, o
+        """Each arm's contact, sensor and force-limit law: ``forces``, ``gammas``, the laws'
+        corrections of ``v_ref`` and ``a_ref``, the guards, the outputs and (where ``dx`` is
+        not NULL) the sensors' and the laws' state rates."""
+        cdef int k, i, o, r
         cdef Face face
         cdef ContactLaw contact
+        cdef ForceSensor sensor
         cdef ForceLimitLaw law
+        cdef ImpedanceArm arm
         cdef Geometry g
         cdef ContactTerms c
+        cdef Limit lim
+        cdef double sensed, sensed_rate
         cdef double* rate
         for k in range(self.n_arms):
             face = <Face>self.faces[k]
             contact = <ContactLaw>self.contacts[k]
+            sensor = <ForceSensor>self.sensors[k]
             law = <ForceLimitLaw>self.limits[k]
             face.geometry(&pos[2 * k], &vel[2 * k], &x[self.obj], &g)
             contact.evaluate(&g, mode[self.contact_mode[k]], &c)
@@ -188,11 +202,18 @@ cdef class DockingKernel:
             self._outputs[o + 7] = c.switch
             i = self.contact_guard[k]
             self._guards[i], self._guards[i + 1] = c.switch, c.normal - contact.crush_limit
+            rate = &dx[self.sensor_state[k]] if dx != NULL else &self.scratch[0]
+            sensed = sensor.measure(c.normal, &x[self.sensor_state[k]], rate, &sensed_rate)
+            self._outputs[self.sensor_output[k]] = sensed
             rate = &dx[self.limit_state[k]] if dx != NULL else &self.scratch[0]
-            self.gammas[k] = law.gain(c.normal, &x[self.limit_state[k]],
-                                      &mode[self.limit_mode[k]], rate,
-                                      &self._guards[self.limit_guard[k]],
-                                      &self._outputs[self.limit_output[k]])
+            law.limit(t, mode[0], sensed, sensed_rate, &x[self.limit_state[k]],
+                      &mode[self.limit_mode[k]], &lim, rate, &self._guards[self.limit_guard[k]],
+                      &self._outputs[self.limit_output[k]])
+            self.gammas[k] = lim.gamma
+            arm = <ImpedanceArm>self.loop.arms[k]
+            for r in range(2):
+                self.v_ref[2 * k + r] += lim.v_corr * arm.n[r]
+                self.a_ref[2 * k + r] += lim.a_corr * arm.n[r]
 
     def rhs(self, double t, const double[::1] x, const int[::1] mode, tuple jacobians):
         """The state's time derivative (a new array) in ``mode``.
@@ -206,8 +227,8 @@ cdef class DockingKernel:
         dx = np.zeros(self.size)
         cdef double[::1] out = dx
         self.loop.kinematics(x, jacobians)
-        self._arms(x, mode, &self.loop.pos[0], &self.loop.vel[0], &out[0])
         self.path.reference(t, mode[0], &self.v_ref[0], &self.a_ref[0])
+        self._arms(t, x, mode, &self.loop.pos[0], &self.loop.vel[0], &out[0])
         self.loop.solve(t, x, &self.v_ref[0], &self.a_ref[0], &self.gammas[0], &self.forces[0],
                         out)
         for i in range(3):
@@ -219,9 +240,11 @@ cdef class DockingKernel:
                 raise FloatingPointError(f"non-finite state derivative (entry {i})")
         return dx
 
-    def observe(self, const double[::1] x, const int[::1] mode, const double[:, :] tip_vel):
-        """Only the guards and the outputs at ``x``, from the tips' velocities ``(n_arms, >= 2)``
-        of a Pinocchio pass at ``x`` (forward kinematics and the frames' placements)."""
+    def observe(self, double t, const double[::1] x, const int[::1] mode,
+                const double[:, :] tip_vel):
+        """Only the guards and the outputs at ``(t, x)``, from the tips' velocities
+        ``(n_arms, >= 2)`` of a Pinocchio pass at ``x`` (forward kinematics and the frames'
+        placements)."""
         cdef int k
         self._check(x, mode)
         if tip_vel.shape[0] != self.n_arms or tip_vel.shape[1] < 2:
@@ -229,7 +252,8 @@ cdef class DockingKernel:
         for k in range(self.n_arms):
             self.loop.vel[2 * k], self.loop.vel[2 * k + 1] = tip_vel[k, 0], tip_vel[k, 1]
         self.loop.tip_positions()
-        self._arms(x, mode, &self.loop.pos[0], &self.loop.vel[0], NULL)
+        self.path.reference(t, mode[0], &self.v_ref[0], &self.a_ref[0])
+        self._arms(t, x, mode, &self.loop.pos[0], &self.loop.vel[0], NULL)
 
     def tips(self):
         """The tips' positions and velocities of the last :meth:`rhs` or :meth:`observe`,

@@ -49,9 +49,11 @@ __all__ = [
     "ControllerParams",
     "ForceLimitParams",
     "FoundationParams",
+    "SensorParams",
     "admittance",
     "gamma",
     "linearize",
+    "sensed_force",
     "load_one_dof_robot",
     "switching_function",
     "y_rate",
@@ -115,6 +117,33 @@ class FoundationParams:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class SensorParams:
+    """The force sensor through which each arm's force-limit law reads its normal force.
+
+    A first-order lag ``tau F_s_dot = F - F_s`` (real force sensors and their filters
+    lag); ``tau = 0`` is the ideal sensor, ``F_s = F``, as the paper's. Its state, while
+    ``tau > 0``, is the sensed force ``F_s``, N.
+    """
+
+    STATES_IF_LAGGING: ClassVar[tuple[str, ...]] = ("F_s",)
+
+    tau: float = 0.0
+    """Time constant tau of the sensor's lag, s (0: ideal, the paper's)."""
+
+    def __post_init__(self):
+        check_fields(self, {"tau": {"low": 0.0, "high": 1.0}})
+
+    @property
+    def STATES(self) -> tuple[str, ...]:
+        """The sensor's states: ``F_s`` while it lags, none while it is ideal."""
+        return self.STATES_IF_LAGGING if self.tau > 0 else ()
+
+    def kernel(self) -> _impedance.ForceSensor:
+        """The compiled sensor that the simulator's right-hand side runs."""
+        return _impedance.ForceSensor(tau=self.tau)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class ForceLimitParams:
     """What every force-limit law has: the limit it holds the gripping force at.
 
@@ -123,6 +152,9 @@ class ForceLimitParams:
     description of what that kernel integrates and switches, per arm: the names of
     its states, modes, guard values and outputs (the first output is ``gamma``),
     and its :class:`~ffdock.hybrid.Switch` and :class:`~ffdock.hybrid.Watch` guards.
+    A law reads its arm's sensed normal force (:class:`SensorParams`) and sets the
+    gain ``gamma`` of the foundation feedback and a correction of the arm's reference
+    velocity along its grasp normal.
     """
 
     law: ClassVar[str] = ""
@@ -206,6 +238,15 @@ FORCE_LIMIT_LAWS: dict[str, type[ForceLimitParams]] = {
 def switching_function(params: AdaptiveGainParams, force: float) -> float:
     """``F - F_lim`` (N): force control is on (swi = 1) where it is >= 0 (Eq 14)."""
     return float(params.kernel().evaluate(force, [0.0], [0])[2][0])
+
+
+def sensed_force(params: SensorParams, force: float, state: float = 0.0) -> tuple[float, float]:
+    """The sensed force (N) and its rate (N/s) for the true normal force ``force`` (N).
+
+    ``state`` is the sensed force ``F_s`` of a lagging sensor; the rate is
+    ``(F - F_s) / tau``, and 0 for the ideal sensor (which returns ``force``).
+    """
+    return params.kernel().sense(force, state)
 
 
 def gamma(params: AdaptiveGainParams, force: float, y: float, swi: int) -> float:

@@ -10,6 +10,7 @@ the dataclasses::
     [controller]  K_c, R_c, M_c, mu, beta, alpha         (ffdock.impedance)
     [foundation]  M_f, I_f, K_f, R_f                     (ffdock.impedance)
     [force_limit] law, then that law's parameters        (ffdock.impedance)
+    [sensor]      tau                                    (ffdock.impedance)
     [object]      mass, inertia                          (ffdock.grasp)
     [contact]     law, then that law's parameters        (ffdock.grasp)
     [trajectory]  t0, t_end, A, R
@@ -50,6 +51,7 @@ from .impedance import (
     ControllerParams,
     ForceLimitParams,
     FoundationParams,
+    SensorParams,
 )
 
 __all__ = [
@@ -259,6 +261,8 @@ class Scenario:
     foundation: FoundationParams = field(default_factory=FoundationParams)
     force_limit: ForceLimitParams = field(default_factory=AdaptiveGainParams)
     """The force-limit law of every arm and its parameters (default: the paper's, Eqs 14-15)."""
+    sensor: SensorParams = field(default_factory=SensorParams)
+    """Each arm's force sensor (default: ideal, the paper's)."""
     object: ObjectParams = field(default_factory=ObjectParams)
     contact: PadParams = field(default_factory=ContactParams)
     """The contact law of every arm and its parameters (default: the paper's gripper and pad)."""

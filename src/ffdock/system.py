@@ -4,17 +4,18 @@ A :class:`DockingSystem` is built from a :class:`~ffdock.scenario.Scenario`:
 
 - the **robot**, any URDF with a planar root; its arms are the scenario's tip
   frames, in order (``robot.tips``), each with a short label (``robot.labels``);
-- per arm: its **controller** (the impedance controller with its virtual
-  foundation, :mod:`ffdock.impedance`), its **force-limit law**
-  (``[force_limit] law``) and its **contact law** (``[contact] law``,
-  :mod:`ffdock.grasp`) on the face of the object it presses;
+- per arm, in the order its signals flow: its **contact law** (``[contact] law``,
+  :mod:`ffdock.grasp`) on the face of the object it presses, its **force sensor**
+  (``[sensor]``), its **force-limit law** (``[force_limit] law``) and its
+  **controller** (the impedance controller with its virtual foundation,
+  :mod:`ffdock.impedance`);
 - the **object**.
 
 Each part owns its parameters, its block of the state, its modes, its guards
 (with what they switch, :mod:`ffdock.hybrid`) and its output series. The state
 layout, the modes, the guards and the outputs are derived here from the list of
-parts, in one order: the robot, then arm by arm its controller, force-limit law
-and contact, then the object. The part's compiled kernels are composed by
+parts, in one order: the robot, then arm by arm its contact, sensor, force-limit
+law and controller, then the object. The part's compiled kernels are composed by
 :class:`ffdock._system.DockingKernel`, which runs the right-hand side.
 
 The grasp geometry at ``t = 0`` (MODEL.md section 2, for any number of arms):
@@ -67,7 +68,8 @@ class Part:
     """
 
     kind: str
-    """``"robot"``, ``"controller"``, ``"force_limit"``, ``"contact"`` or ``"object"``."""
+    """``"robot"``, ``"contact"``, ``"sensor"``, ``"force_limit"``, ``"controller"`` or
+    ``"object"``."""
     arm: int | None
     """Which arm (index into the tips), None for the robot and the object."""
     params: object
@@ -169,18 +171,19 @@ class DockingSystem:
         data = robot.data()
         self.tip0 = np.array([dy.tip_position(robot, data, self.q0, tip) for tip in robot.tips])
         self.obj0, self.faces, self.squeeze = _grasp_geometry(self.tip0, robot.tips)
-        layout, fl, cp = _Layout(), sc.force_limit, sc.contact
+        layout, fl, cp, sn = _Layout(), sc.force_limit, sc.contact, sc.sensor
         nv, nf, d = robot.nv, 3, 2
         layout.add(
             "robot", None, robot, states=_robot_states(robot, "q") + _robot_states(robot, "v")
         )
-        for k in range(n):
-            layout.add("controller", k, sc.controller, states=_controller_states(nf, d))
+        for k in range(n):  # each arm's parts in the order its signals flow
+            layout.add("contact", k, cp, modes=cp.MODES, guards=cp.GUARDS, outputs=CONTACT_OUTPUTS)
+            layout.add("sensor", k, sn, states=sn.STATES, outputs=("force",))
             layout.add(
                 "force_limit", k, fl, states=fl.STATES, modes=fl.MODES, guards=fl.GUARDS,
                 outputs=fl.OUTPUTS,
             )  # fmt: skip
-            layout.add("contact", k, cp, modes=cp.MODES, guards=cp.GUARDS, outputs=CONTACT_OUTPUTS)
+            layout.add("controller", k, sc.controller, states=_controller_states(nf, d))
         layout.add("object", None, sc.object, states=OBJECT_STATES)
         self.parts = tuple(layout.parts)
         self.size, self.n_modes = layout.size["states"], layout.size["modes"]
@@ -193,16 +196,19 @@ class DockingSystem:
         tr = sc.trajectory
         self.path = _system.PaperPath(self.squeeze, A=tr.A, R=tr.R, t0=tr.t0, t_end=tr.t_end)
         limits, contacts = self.parts_of("force_limit"), self.parts_of("contact")
+        sensors = self.parts_of("sensor")
         self.kernel = _system.DockingKernel(
             loop=self.loop.kernel,
             faces=self.faces,
             contacts=tuple(cp.kernel() for _ in range(n)),
+            sensors=tuple(sn.kernel() for _ in range(n)),
             limits=tuple(fl.kernel() for _ in range(n)),
             body=sc.object.kernel(),
             path=self.path,
             size=self.size,
             obj=self.part("object").states.start,
             n_mode=self.n_modes,
+            sensor_state=[p.states.start for p in sensors],
             limit_state=[p.states.start for p in limits],
             contact_mode=[p.modes.start for p in contacts],
             limit_mode=[p.modes.start for p in limits],
@@ -210,6 +216,7 @@ class DockingSystem:
             limit_guard=[p.guards.start for p in limits],
             n_guard=self.n_guards,
             contact_output=[p.outputs.start for p in contacts],
+            sensor_output=[p.outputs.start for p in sensors],
             limit_output=[p.outputs.start for p in limits],
             n_output=self.n_outputs,
         )
@@ -330,7 +337,7 @@ class DockingSystem:
         q, v = self._q, x[self._v]
         self.kernel.configuration(x, q)
         tip_vel, p, L = self._pass.kinematics(q, v)
-        self.kernel.observe(x, mode, tip_vel)
+        self.kernel.observe(t, x, mode, tip_vel)
         return {
             "tip": np.array([tip[:2] for tip in self._pass.tips]),
             "tip_vel": tip_vel[:, :2],
