@@ -23,4 +23,6 @@ PAPER_FIGURES = (
     "momentum_drift.png",
     "object_path.png",
     "friction_ratio.png",
+    "energy.png",
+    "power.png",
 )

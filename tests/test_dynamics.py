@@ -525,3 +525,34 @@ def test_model_stays_reachable_and_summary(robot):
         "left_elbow",
     }
     assert "254.9 kg" in robot.summary()
+
+
+def test_a_free_floating_robot_without_control_or_contact_conserves_its_kinetic_energy(robot):
+    # No torque, no external force: the robot's kinetic energy v^T M v / 2 (M by CRBA here,
+    # an independent path from the ABA that integrates it) is a constant of the motion.
+    rng = np.random.default_rng(12)
+    data, nv = robot.data(), robot.nv
+    qm0 = QM0
+    v0 = rng.normal(size=nv) * 0.5
+    rtol = 1e-10
+
+    def rhs(t, x):
+        qm, v = x[:nv], x[nv:]
+        q = dy.configuration(robot, qm)
+        accel = dy.forward_dynamics(robot, data, q, v, np.zeros(nv - robot.nb))
+        return np.concatenate([dy.configuration_rate(robot, qm, v), accel])
+
+    sol = solve_ivp(rhs, (0, 2.0), np.concatenate([qm0, v0]), method="DOP853", rtol=rtol,
+                    atol=rtol * 1e-2, dense_output=True)  # fmt: skip
+    assert sol.success
+
+    def kinetic(x):
+        q, v = dy.configuration(robot, x[:nv]), x[nv:]
+        return 0.5 * v @ dy.mass_matrix(robot, data, q) @ v
+
+    energy = np.array([kinetic(sol.sol(t)) for t in np.linspace(0, 2.0, 41)])
+    # DOP853 keeps the state within a few rtol over the run; the energy is quadratic in v,
+    # so its relative error is about twice the velocities': 20 rtol of the energy.
+    assert np.abs(energy - energy[0]).max() <= 20 * rtol * energy[0]
+    # Not vacuous: the joints and the base really move (energy passes between them).
+    assert np.ptp(sol.y[nv + robot.nb :], axis=1).max() > 0.1

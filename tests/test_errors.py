@@ -732,8 +732,8 @@ def test_sigint_while_writing_leaves_only_complete_files(tmp_path, monkeypatch, 
     assert code == 130, err
     assert err == "ffdock: interrupted; files already written are complete\n"
     # The signal came after the first file and the write went on to the last.
-    assert renames == ["trajectory.csv", "trajectory.npz", "summary.json"]
+    assert renames == ["trajectory.csv", "energy.csv", "trajectory.npz", "summary.json"]
     names = _check_outputs_complete(out)
-    assert set(names) == {"trajectory.csv", "trajectory.npz", "summary.json"}, names
+    assert set(names) == {"trajectory.csv", "energy.csv", "trajectory.npz", "summary.json"}, names
     summary = json.loads((out / "summary.json").read_text())
     assert "stale" not in summary and summary["status"] == "ok"

@@ -236,6 +236,46 @@ def test_hunt_crossley_restitution_follows_their_relation_to_its_claimed_accurac
     assert elastic == pytest.approx(1.0, abs=1e-9)
 
 
+@pytest.mark.parametrize(
+    "params",
+    [ContactParams(K_g=2e3, R_g=40.0), HuntCrossleyParams(K=2e4, n=1.5, lam=2e3)],
+    ids=["paper", "hunt_crossley"],
+)
+def test_an_impact_loses_exactly_the_energy_its_contact_dissipated(params):
+    # A body (10 kg) hits a tip held fixed at 0.8 m/s and bounces off: the kinetic energy it
+    # loses is the work it did on the contact, which the contact stored (its potential) and
+    # dissipated. Integrated here with its dissipation as a state, until the contact opens
+    # (its switch crosses zero): KE_in - KE_out = D + V at opening. For the paper's law the
+    # force reaches zero before the spring is back (the damper holds it), so V there is
+    # not zero: the simulator books it as dissipated when the contact opens.
+    mass, v_in, half = 10.0, 0.8, 0.5
+    on_face = face(half, 1)
+
+    def contact(s):
+        body = ((s[0], 0.0, 0.0), (s[1], 0.0, 0.0))
+        return contact_force(params, ((0.0, 0.0), (0.0, 0.0)), body, on_face, True)
+
+    def rhs(t, s):
+        c = contact(s)
+        return [s[1], -c.force[0] / mass, c.dissipation]
+
+    def opens(t, s):
+        return contact(s).switch
+
+    opens.terminal, opens.direction = True, -1.0
+    sol = solve_ivp(rhs, (0.0, 10.0), [-half, v_in, 0.0], method="DOP853", rtol=1e-12,
+                    atol=1e-14, events=opens, first_step=1e-7)  # fmt: skip
+    assert sol.status == 1, sol.message
+    end = sol.y_events[0][0]
+    c = contact(end)
+    lost = 0.5 * mass * (v_in**2 - end[1] ** 2)
+    # The integration (rtol 1e-12) keeps each of these within ~1e-12 of 3.2 J: 1e-10 J.
+    assert lost == pytest.approx(end[2] + c.potential, abs=1e-10)
+    assert end[2] > 0.05 * lost  # it dissipated a real share (the test is not vacuous)
+    if isinstance(params, ContactParams):
+        assert c.potential > 1e-3  # the spring is still compressed where the force vanishes
+
+
 # --------------------------------------------------------------------------- the laws, by hand
 
 

@@ -748,3 +748,47 @@ def test_the_sensor_is_ideal_by_default_and_otherwise_a_first_order_lag():
     assert sensed == 30.0 and rate == pytest.approx(5000.0, rel=1e-15)
     with pytest.raises(ffdock.InputError, match=r"SensorParams\.tau: got -0\.001"):
         imp.SensorParams(tau=-0.001)
+
+
+def test_the_foundation_released_alone_loses_its_energy_as_the_damped_oscillator_does(planar):
+    # The robot at rest, gamma = 1, no reference, no force: the controller's effort stays 0
+    # (e = 0 and z = 0 for all t) and the foundation moves alone, M_f x'' + R_f x' + K_f x = 0
+    # (Table II: zeta = R_f / (2 sqrt(K_f M_f)) = 0.5). Its energy M_f x'^2 / 2 + K_f x^2 / 2
+    # (the kernel's stored energies) follows the analytic solution, and its book D_foundation
+    # (integrated by the solver) is what that energy lost.
+    loop = imp.ClosedLoop(planar, imp.ControllerParams(), imp.FoundationParams())
+    fp = loop.foundation
+    x0 = loop.initial_state(q_of(planar, 0, 0, 0, *TABLE_I))
+    sq, _, _ = loop.arm_slices[0]
+    x0[sq.start] = 0.01  # 1 cm of the first arm's foundation, along x
+    zeros = np.zeros((2, 2))
+    rtol, t_end = 1e-11, 2.0
+
+    def rhs(_t, x):
+        loop.kinematics(x)
+        return loop.derivative(x, zeros, zeros, [1.0, 1.0])
+
+    sol = solve_ivp(rhs, (0, t_end), x0, method="DOP853", rtol=rtol, atol=1e-14,
+                    dense_output=True)  # fmt: skip
+    w0 = math.sqrt(fp.K_f / fp.M_f)
+    zeta = fp.R_f / (2 * math.sqrt(fp.K_f * fp.M_f))
+    wd = w0 * math.sqrt(1 - zeta**2)
+    books = loop.book_slices[0]
+    D = books.start + imp.ARM_BOOKS.index("D_foundation")
+    E0 = 0.5 * fp.K_f * 0.01**2
+    for t in np.linspace(0.0, t_end, 21):
+        x = sol.sol(t)
+        loop.kinematics(x)
+        _, diag = loop.derivative(x, zeros, zeros, [1.0, 1.0], diagnostics=True)
+        T_f, V_f = diag["stored"][0, 1:]
+        xa = (
+            math.exp(-zeta * w0 * t) * 0.01 * (math.cos(wd * t) + zeta * w0 / wd * math.sin(wd * t))
+        )
+        va = -math.exp(-zeta * w0 * t) * 0.01 * (w0**2 / wd) * math.sin(wd * t)
+        E = 0.5 * fp.M_f * va**2 + 0.5 * fp.K_f * xa**2
+        # Quadratic in the state: twice its relative error, which DOP853 keeps within about
+        # rtol over the run; and the book integrates R_f x'^2 as accurately. Measured: 0.2 of it.
+        assert T_f + V_f == pytest.approx(E, abs=2 * rtol * E0), t
+        assert x[D] == pytest.approx(E0 - E, abs=2 * rtol * E0), t
+        assert np.abs(x[: 2 * loop.nv]).max() == pytest.approx(np.abs(x0[: 2 * loop.nv]).max())
+    assert E < 1e-3 * E0  # it did decay (zeta w0 t_end = 10)

@@ -36,6 +36,12 @@ def paper_run():
     return simulate(load_scenario("paper"))
 
 
+@pytest.fixture(scope="module")
+def tight_run():
+    """The paper run at 100 x tighter tolerances."""
+    return simulate(load_scenario("paper", {"solver.rtol": 1e-10, "solver.atol": 1e-12}))
+
+
 def blocks(scenario):
     """Slices of the state: the object's pose, its rate, and the robot's Pinocchio ``v``."""
     system = DockingSystem(scenario)
@@ -239,11 +245,10 @@ def test_base_rotation_follows_from_momentum_exchange(paper_run):
     assert tol < 1e-4 * abs(phi[-1])  # the check resolves the rotation to 1e-4 of itself
 
 
-def test_tighter_tolerances_shrink_the_momentum_drift_tenfold(paper_run):
+def test_tighter_tolerances_shrink_the_momentum_drift_tenfold(paper_run, tight_run):
     # The drift is integration error, not a modelling leak: 100 x tighter
     # tolerances must cut it by at least 10 x (DOP853 would give ~100 x).
-    tight = simulate(load_scenario("paper", {"solver.rtol": 1e-11, "solver.atol": 1e-14}))
-    loose_d, tight_d = paper_run.momentum_drift(), tight.momentum_drift()
+    loose_d, tight_d = paper_run.momentum_drift(), tight_run.momentum_drift()
     for key in ("linear_rel", "angular_rel"):
         assert tight_d[key] * 10 <= loose_d[key], (key, loose_d[key], tight_d[key])
 
@@ -305,7 +310,7 @@ def test_result_arrays_are_read_only_and_time_major(paper_run):
         assert not a.flags.writeable, name
         with pytest.raises(ValueError):
             a[0] = a[0]
-    assert r.state.shape == (n, 38)
+    assert r.state.shape == (n, 56)  # tests/test_system.py names its blocks
     assert r.tip.shape == r.tip_ref.shape == (n, 2, 2)
     # state[:, 7:14] is Pinocchio's v (the robot's block comes first: qm, then v).
     assert blocks(r.scenario)[2] == slice(7, 14)
@@ -321,6 +326,7 @@ def test_save_writes_csv_npz_and_summary(paper_run, tmp_path):
     paths = r.save(tmp_path / "out")
     assert {p.name for p in paths.values()} == {
         "trajectory.csv",
+        "energy.csv",
         "trajectory.npz",
         "summary.json",
     }
@@ -365,8 +371,23 @@ def test_save_writes_csv_npz_and_summary(paper_run, tmp_path):
         np.testing.assert_array_equal(np.array(cols[name], dtype=float), values, err_msg=name)
     assert r.tips == ("right_tip", "left_tip")  # _R is arm 0, _L arm 1
 
+    with open(tmp_path / "out" / "energy.csv", newline="") as fh:
+        energy = list(csv.reader(fh))
+    head = energy[0]
+    # Totals over the arms first, then one column per element, then the residuals (issue 14).
+    assert head[:6] == ["t", "T_robot", "T_object", "V_contact", "D_contact", "W_actuator"]
+    assert {"V_contact_right_tip", "V_foundation_left_tip", "D_controller_right_tip"} <= set(head)
+    assert head[-2:] == ["residual_physical", "residual_controller"]
+    assert len(energy) == 2752
+    for j, name in enumerate(head[1:], start=1):
+        values = np.array([float(row[j]) for row in energy[1:]])
+        np.testing.assert_array_equal(values, r.energy[name], err_msg=name)
+
     with np.load(tmp_path / "out" / "trajectory.npz") as npz:
         np.testing.assert_array_equal(npz["t"], r.t)
+        assert npz["q"].shape == r.q.shape  # Pinocchio's configuration, time-major
+        for name in ("V_controller_right_tip", "D_foundation_left_tip", "P_actuator_right_tip"):
+            np.testing.assert_array_equal(npz[name], {**r.energy, **r.power}[name])
         np.testing.assert_array_equal(npz["state"], r.state)
         np.testing.assert_array_equal(npz["phase"], r.phase)
         assert list(npz["columns"]) == CSV_HEADER
@@ -499,3 +520,46 @@ def test_a_lagging_sensor_reads_the_first_order_lag_of_the_contact_force():
     assert excess.max() <= 0.0, (excess.max(), int(np.argmax(excess.max(axis=1))))
     # Not vacuous: the lag is visible (tens of newtons per second of rise, times 50 ms).
     assert np.abs(sensed - F).max() > 0.5
+
+
+# --------------------------------------------------------------------------- energy
+
+
+def test_the_energy_books_close_and_shrink_with_the_tolerances(paper_run, tight_run):
+    # Each domain's stored(t) - stored(0) - work(t) + dissipated(t), relative to the largest
+    # energy exchanged (issue 14's bar: 1e-7 at the default tolerances; 100 x tighter
+    # tolerances at least 10 x smaller, since it is integration error, not a leak).
+    loose, tight = paper_run.energy_residual(), tight_run.energy_residual()
+    assert set(loose) == {"physical", "controller"}
+    for domain in loose:
+        assert loose[domain] <= 1e-7, (domain, loose[domain])
+        assert tight[domain] * 10 <= loose[domain], (domain, loose[domain], tight[domain])
+    # Not vacuous: joules move through both domains.
+    assert paper_run.energy["physical_work"].max() > 10.0
+    assert paper_run.energy["controller_dissipated"][-1] > 1.0
+    assert paper_run.summary()["energy_residual"] == loose
+
+
+def test_every_dissipation_is_non_negative_at_every_sample(paper_run):
+    r = paper_run
+    dissipated = [k for k in r.power if k.startswith("P_dissipated_")]
+    assert len(dissipated) == 3 * len(r.tips)  # contact, controller, foundation per arm
+    for key in dissipated:
+        assert r.power[key].min() >= 0.0, (key, r.power[key].min())
+    for key in r.energy:
+        if key.startswith("D_"):
+            assert np.all(np.diff(r.energy[key]) >= 0.0), key
+
+
+def test_the_robots_kinetic_energy_is_half_v_m_v(paper_run):
+    # T_robot (Pinocchio's computeAllTerms) against v^T M v / 2 with M by CRBA.
+    r = paper_run
+    robot = ffdock.load_robot(tips=r.tips)
+    data = robot.data()
+    _, _, v_slice = blocks(r.scenario)
+    for i in range(0, r.t.size, 250):
+        v = r.state[i, v_slice]
+        expected = 0.5 * v @ dy.mass_matrix(robot, data, r.q[i]) @ v
+        # Two summations of O(10) J: round-off 1e-14 relative, 1e-13 J with margin.
+        assert r.energy["T_robot"][i] == pytest.approx(expected, rel=0, abs=1e-13)
+    assert r.energy["T_robot"].max() > 0.1  # the robot moves (0.4 J at most here)

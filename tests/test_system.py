@@ -88,7 +88,7 @@ def oracle_rhs(system, t, x, mode):
     pose, twist = x[obj : obj + 3], x[obj + 3 : obj + 6]
     dx = np.zeros(system.size)
     # Contacts: the tips against their faces (MODEL.md section 2), forces on the tips.
-    forces, gammas = [], []
+    forces, gammas, arms = [], [], []
     for k in range(n):
         face = system.faces[k]
         nrm = rot(pose[2]) @ np.array(face.normal)  # outward normal, world
@@ -113,6 +113,17 @@ def oracle_rhs(system, t, x, mode):
         Y, swi = x[lim.states.start], mode[lim.modes.start]
         gammas.append(1.0 - swi * (fl.K_ini + fl.K_GP * (F_s - fl.F_lim) + fl.K_GI * Y))
         dx[lim.states.start] = swi * (-(fl.K_tau / fl.R_tau) * Y + (F_s - fl.F_lim))
+        # The contact's book: its dissipation (F - dV_n/d delta) delta_dot + R_p s_dot^2.
+        if active:
+            spring = (
+                sc.contact.K_g * delta
+                if sc.contact.law == "paper"
+                else math.copysign(sc.contact.K * abs(delta) ** sc.contact.n, delta)
+            )
+            dx[system.part("contact", k).states.start] = (F - spring) * delta_dot + (
+                sc.contact.R_p * s_dot**2
+            )
+        arms.append((nrm, tan, r, w, delta, delta_dot, active, F, F_s, swi))
     # Eqs 16-19.
     tr = sc.trajectory
     if mode[0] == 0:
@@ -170,6 +181,45 @@ def oracle_rhs(system, t, x, mode):
     dx[obj : obj + 3] = twist
     dx[obj + 3 : obj + 5] = -sum(forces) / op.mass
     dx[obj + 5] = -sum(cross(tips[k] - pose[:2], forces[k]) for k in range(n)) / op.inertia
+    # The energy books (ffdock.result's module docstring, derived in ffdock._impedance).
+    v_dot, acc = y[:nv], dx[obj + 3 : obj + 6]
+    for k in range(n):
+        nrm, tan, r, w, delta, delta_dot, active, F, F_s, swi = arms[k]
+        # The force's true rate: delta_ddot from the tip's and the object's accelerations.
+        w_dot = J[k] @ v_dot + dJ[k] @ v - acc[:2]
+        delta_ddot = -(w_dot @ nrm) - 2 * twist[2] * (w @ tan) - acc[2] * (r @ tan)
+        delta_ddot += twist[2] ** 2 * (r @ nrm)
+        if not active or F <= 0.0:
+            F_dot = 0.0
+        elif sc.contact.law == "paper":
+            F_dot = sc.contact.K_g * delta_dot + sc.contact.R_g * delta_ddot
+        else:
+            K, n_, lam = sc.contact.K, sc.contact.n, sc.contact.lam
+            F_dot = K * n_ * abs(delta) ** (n_ - 1) * delta_dot + lam * (
+                n_ * abs(delta) ** (n_ - 1) * math.copysign(1.0, delta) * delta_dot**2
+                + abs(delta) ** n_ * delta_ddot
+            )
+        lim, sensor = system.part("force_limit", k), system.part("sensor", k)
+        F_s_dot = (F - F_s) / sc.sensor.tau if sc.sensor.tau > 0 else F_dot
+        fl = sc.force_limit
+        gamma_dot = -swi * (fl.K_GP * F_s_dot + fl.K_GI * dx[lim.states.start])
+        off = system.part("controller", k).states.start
+        q_f, q_f_dot = x[off : off + 3], x[off + 3 : off + 6]
+        rho = rot(q_f[2] - x[2]) @ (tips[k] - base)
+        v_tf = np.array([[1.0, 0.0, -rho[1]], [0.0, 1.0, rho[0]]]) @ q_f_dot
+        u = -y[nv + n * nf + k * d : nv + n * nf + (k + 1) * d] / ct.mu
+        n_k, g1 = system.squeeze[k], 1.0 - gammas[k]
+        books = [
+            ct.mu * u @ (J[k][:, nb:] @ v[nb:]),  # the actuators' power on the robot
+            u @ v_ref[k],  # in through the reference port
+            u @ ((J[k] * scale) @ v),  # out through the measurement port, u . v_m
+            ct.beta * u @ v_tf,  # into the foundation by its drive
+            g1 * (u @ n_k) * (n_k @ v_tf),  # out of the error's junction by the feedback
+            ct.M_c * (n_k @ e[k]) * gamma_dot * (n_k @ v_tf),  # the law's, into M_c
+            ct.R_c * e[k] @ e[k],
+            fd.R_f * q_f_dot @ q_f_dot,
+        ]
+        dx[off + 8 : off + 16] = books
     return dx, A
 
 
@@ -271,14 +321,15 @@ def test_the_paper_system_has_the_layout_its_parts_imply():
         ("object", None),
     ]  # fmt: skip
     sizes = {(p.kind, p.arm): p.states.stop - p.states.start for p in system.parts}
-    # Robot: qm and v (nv = 7); controller: q_f, q_f_dot (3 each) and z (2); Eq 15's Y; the
-    # contact and the ideal sensor have no state; the object: pose and rate.
+    # Robot: qm and v (nv = 7); controller: q_f, q_f_dot (3 each), z (2) and its 8 energy
+    # books; Eq 15's Y; the contact its dissipated energy; the ideal sensor has no state; the
+    # object: pose and rate.
     assert sizes[("robot", None)] == 14 and sizes[("object", None)] == 6
-    assert [sizes[("controller", k)] for k in (0, 1)] == [8, 8]
+    assert [sizes[("controller", k)] for k in (0, 1)] == [16, 16]
     assert [sizes[("force_limit", k)] for k in (0, 1)] == [1, 1]
-    assert [sizes[("contact", k)] for k in (0, 1)] == [0, 0]
+    assert [sizes[("contact", k)] for k in (0, 1)] == [1, 1]
     assert [sizes[("sensor", k)] for k in (0, 1)] == [0, 0]
-    assert system.size == 38
+    assert system.size == 56
     # The blocks tile the state, in order, with no gap.
     stops = [p.states.start for p in system.parts[1:]] + [system.size]
     assert [p.states.stop for p in system.parts] == stops
@@ -291,7 +342,7 @@ def test_the_paper_system_has_the_layout_its_parts_imply():
     ]  # fmt: skip
     # A lagging sensor adds its sensed force to each arm's state.
     lagging = DockingSystem(load_scenario("paper", {"sensor.tau": 0.002}))
-    assert lagging.size == 40
+    assert lagging.size == 58
     assert [p.state_names for p in lagging.parts_of("sensor")] == [("F_s",), ("F_s",)]
     events = {(g.on, g.off) for g in system.guard_list}
     assert events == {("force_control_on", "force_control_off"), ("contact_on", "contact_lost"),
@@ -347,7 +398,7 @@ def test_the_kernel_checks_sizes_before_its_unchecked_loops():
         system.kernel.rhs(0.0, x[:-1], mode, jac)
     with pytest.raises(ValueError, match=rf"or 6 x {nv - 1}, expected \(>= 2\) x {nv}"):
         system.kernel.rhs(0.0, x, mode, (*jac[:3], np.zeros((6, nv - 1))))
-    with pytest.raises(ValueError, match="mode 4, expected 38 and 5"):
+    with pytest.raises(ValueError, match="mode 4, expected 56 and 5"):
         system.kernel.rhs(0.0, x, mode[:-1], jac)
 
 
@@ -432,9 +483,9 @@ def test_three_arm_layout_has_the_sizes_its_parts_imply(three_arm_scenario):
     system = DockingSystem(three_arm_scenario)
     nv = 3 + 6  # planar root and three 2-DOF arms
     assert system.robot.nv == nv and system.n_arms == 3
-    # Robot 2 nv; per arm a controller (2 x 3 + 2) and Eq 15's Y (the ideal sensor has no
-    # state); the object 6.
-    assert system.size == 2 * nv + 3 * (8 + 1) + 6
+    # Robot 2 nv; per arm a controller (2 x 3 + 2 and 8 books), Eq 15's Y and its contact's
+    # book (the ideal sensor has no state); the object 6.
+    assert system.size == 2 * nv + 3 * (16 + 1 + 1) + 6
     assert system.n_modes == 1 + 3 * 2  # the phase; per arm swi and in contact
     assert len(system.guard_list) == 3 * 3  # per arm: F_lim, contact, crush
     assert len(system.faces) == 3
@@ -450,18 +501,28 @@ def test_three_arm_rhs_equals_the_oracle(three_arm_scenario):
     check_against_oracle(system, random_cases(system, 32, seed=11))
 
 
-def test_three_arm_grasp_pushes_never_pulls_and_conserves_momentum(three_arm_run):
+def test_three_arm_grasp_pushes_never_pulls_and_conserves_momentum(
+    three_arm_scenario, three_arm_run
+):
     r = three_arm_run
     assert r.status == "ok"
     assert r.force.shape == (r.t.size, 3)
     assert np.all(r.force >= 0.0)
     # Every arm made contact and pressed (the grasp is real, not a run of zeros).
     assert np.all(r.force.max(axis=0) > 10.0), r.force.max(axis=0)
-    # Momentum: as in the two-arm run (tests/test_simulate.py), the drift is integration error
-    # only, below 1e-8 of what the object carries, at the same solver tolerances.
-    drift = r.momentum_drift()
-    assert drift["linear_rel"] < 1e-8 and drift["angular_rel"] < 1e-8, drift
     np.testing.assert_array_equal(r.momentum[0], 0.0)
+    # Momentum: as in the two-arm run (tests/test_simulate.py), the drift is integration error
+    # only: 100 x tighter tolerances cut it at least tenfold, and there it is below 1e-8 of
+    # what the object carries (here little: three arms squeeze it from three sides, so the
+    # default tolerances leave 1.5e-8 of it).
+    tight = dataclasses.replace(
+        three_arm_scenario,
+        solver=dataclasses.replace(three_arm_scenario.solver, rtol=1e-10, atol=1e-12),
+    )
+    loose_d, tight_d = r.momentum_drift(), simulate(tight).momentum_drift()
+    for key in ("linear_rel", "angular_rel"):
+        assert tight_d[key] * 10 <= loose_d[key], (key, loose_d[key], tight_d[key])
+        assert tight_d[key] < 1e-8, (key, tight_d[key])
 
 
 def test_three_arm_modes_start_in_contact_with_force_control_off(three_arm_scenario):

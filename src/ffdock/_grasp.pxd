@@ -6,6 +6,7 @@ cdef struct Geometry:
     double nx, ny           # the face's outward normal n
     double tx, ty           # its tangent t = z x n
     double rx, ry           # the tip relative to the object's centre
+    double wx, wy           # the tip's velocity relative to the object's centre
     double delta            # compression delta = offset - r . n (negative: off the face)
     double delta_dot        # its rate
     double slip             # tangential offset s of the tip from the pad's anchor
@@ -20,20 +21,28 @@ cdef struct ContactTerms:
     double compression_rate  # delta_dot, m/s
     double slip             # s, m
     double switch           # where the contact is active: > 0, N
+    double potential        # energy stored in the gripper and the pad, J
+    double dissipation      # power the contact dissipates, W (>= 0)
+    double power            # power the bodies put into the contact, F delta_dot - F_t s_dot, W
 
 cdef enum:
-    N_CONTACT_TERMS = 8     # doubles in ContactTerms
+    N_CONTACT_TERMS = 11    # doubles in ContactTerms
 
 cdef class Face:
     cdef readonly double normal_x, normal_y, offset, anchor
     cdef void geometry(self, const double* tip, const double* tip_vel, const double* body,
                        Geometry* g) noexcept nogil
+    cdef double compression_acceleration(self, const Geometry* g, const double* tip_acc,
+                                         const double* body, const double* body_acc) noexcept nogil
 
 cdef class ContactLaw:
     cdef readonly double crush_limit
     cdef readonly double K_p, R_p
     cdef void normal_force(self, double delta, double delta_dot, bint active,
-                           double* force, double* switch) noexcept nogil
+                           double* force, double* switch, double* spring,
+                           double* potential) noexcept nogil
+    cdef double force_rate(self, double delta, double delta_dot, double delta_ddot,
+                           bint active) noexcept nogil
     cdef void evaluate(self, const Geometry* g, bint active, ContactTerms* out) noexcept nogil
 
 cdef class PaperContact(ContactLaw):

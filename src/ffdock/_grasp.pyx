@@ -23,6 +23,14 @@ contacts are in contact is a mode held by the simulator between solver events;
 each law gives the continuous function ``switch`` (N) that is positive exactly
 where its contact is active (its compression and its force both positive), so
 that a solver event can stop where it crosses zero.
+
+Energy (the books of :mod:`ffdock.system`): in contact, a normal law stores
+``V_n(delta)`` with ``dV_n/d delta`` its spring force, the pad ``K_p s^2 / 2``; the
+bodies put ``P = F delta_dot - F_t s_dot`` into the contact (the work of the force
+on the tip and of its reaction on the object, both at the tip point), of which
+``D = (F - dV_n/d delta) delta_dot + R_p s_dot^2 >= 0`` is dissipated: the dampers',
+and where the normal force is held at zero (the tip leaving faster than the spring
+relaxes) the spring's work, lost as it relaxes free of the object.
 """
 
 from libc.math cimport cos, sin, pow, fabs, sqrt, isfinite
@@ -93,12 +101,26 @@ cdef class Face:
         g.ny = s * self.normal_x + c * self.normal_y
         g.tx, g.ty = -g.ny, g.nx
         g.rx, g.ry = tip[0] - body[0], tip[1] - body[1]
+        g.wx, g.wy = wx, wy
         r_n = g.rx * g.nx + g.ry * g.ny
         r_t = g.rx * g.tx + g.ry * g.ty
         g.delta = self.offset - r_n
         g.delta_dot = -(wx * g.nx + wy * g.ny) - omega * r_t
         g.slip = r_t - self.anchor
         g.slip_dot = (wx * g.tx + wy * g.ty) - omega * r_n
+
+    cdef double compression_acceleration(self, const Geometry* g, const double* tip_acc,
+                                         const double* body, const double* body_acc) noexcept nogil:
+        """``delta_ddot`` from the tip's acceleration and the body's ``(x_ddot, y_ddot, phi_ddot)``.
+
+        With ``d n/dt = omega t`` and ``d t/dt = -omega n``:
+        ``delta_ddot = -(w_dot . n) - 2 omega (w . t) - omega_dot r_t + omega^2 r_n``.
+        """
+        cdef double omega = body[5]
+        cdef double ax = tip_acc[0] - body_acc[0], ay = tip_acc[1] - body_acc[1]
+        cdef double r_n = g.rx * g.nx + g.ry * g.ny, r_t = g.rx * g.tx + g.ry * g.ty
+        return (-(ax * g.nx + ay * g.ny) - 2.0 * omega * (g.wx * g.tx + g.wy * g.ty)
+                - body_acc[2] * r_t + omega * omega * r_n)
 
 
 cdef class ContactLaw:
@@ -116,21 +138,35 @@ cdef class ContactLaw:
         self.K_p, self.R_p, self.crush_limit = K_p, R_p, crush_limit
 
     cdef void normal_force(self, double delta, double delta_dot, bint active,
-                           double* force, double* switch) noexcept nogil:
-        """The normal law: ``force`` (>= 0, N) in the mode ``active``, and ``switch`` (N)."""
-        force[0] = 0.0
+                           double* force, double* switch, double* spring,
+                           double* potential) noexcept nogil:
+        """The normal law: ``force`` (>= 0, N) in the mode ``active``, ``switch`` (N), and
+        the energy it stores, ``potential`` (J), with its derivative ``spring`` (N) in delta."""
+        force[0] = spring[0] = potential[0] = 0.0
         switch[0] = -1.0
+
+    cdef double force_rate(self, double delta, double delta_dot, double delta_ddot,
+                           bint active) noexcept nogil:
+        """``dF/dt`` (N/s) of the normal force along a motion with ``delta_ddot``."""
+        return 0.0
 
     cdef void evaluate(self, const Geometry* g, bint active, ContactTerms* out) noexcept nogil:
         """Every term of the contact at ``g`` in the mode ``active``."""
-        cdef double normal, switch, tangential
-        self.normal_force(g.delta, g.delta_dot, active, &normal, &switch)
-        tangential = pad_force(self.K_p, self.R_p, g.slip, g.slip_dot) if active else 0.0
+        cdef double normal, switch, spring, potential, tangential = 0.0
+        self.normal_force(g.delta, g.delta_dot, active, &normal, &switch, &spring, &potential)
+        out.dissipation = out.power = 0.0
+        if active:
+            tangential = pad_force(self.K_p, self.R_p, g.slip, g.slip_dot)
+            potential += 0.5 * self.K_p * g.slip * g.slip
+            out.dissipation = (normal - spring) * g.delta_dot + self.R_p * g.slip_dot * g.slip_dot
+            out.power = normal * g.delta_dot - tangential * g.slip_dot
+        else:
+            potential = 0.0
         out.fx = normal * g.nx + tangential * g.tx
         out.fy = normal * g.ny + tangential * g.ty
         out.normal, out.tangential = normal, tangential
         out.compression, out.compression_rate = g.delta, g.delta_dot
-        out.slip, out.switch = g.slip, switch
+        out.slip, out.switch, out.potential = g.slip, switch, potential
 
     def contact(self, Face face, tip, body, active=None):
         """The contact of a tip with ``face`` of the body, as the simulator computes it.
@@ -150,7 +186,7 @@ cdef class ContactLaw:
         -------
         tuple of float
             ``(f_x, f_y, normal, tangential, compression, compression_rate, slip,
-            switch)``: the fields of :class:`ContactTerms`.
+            switch, potential, dissipation, power)``: the fields of ``ContactTerms``.
         """
         cdef double p[2]
         cdef double v[2]
@@ -170,13 +206,18 @@ cdef class ContactLaw:
         else:
             self.evaluate(&g, bool(active), &out)
         return (out.fx, out.fy, out.normal, out.tangential, out.compression,
-                out.compression_rate, out.slip, out.switch)
+                out.compression_rate, out.slip, out.switch, out.potential, out.dissipation,
+                out.power)
 
     def switch(self, double delta, double delta_dot):
         """The law's ``switch`` (N) at compression ``delta`` (m) and its rate (m/s)."""
-        cdef double force, switch
-        self.normal_force(delta, delta_dot, True, &force, &switch)
+        cdef double force, switch, spring, potential
+        self.normal_force(delta, delta_dot, True, &force, &switch, &spring, &potential)
         return switch
+
+    def normal_rate(self, double delta, double delta_dot, double delta_ddot, active=True):
+        """:meth:`force_rate` from Python: ``dF/dt`` (N/s) in contact (``active``) or not."""
+        return self.force_rate(delta, delta_dot, delta_ddot, bool(active))
 
 
 cdef class PaperContact(ContactLaw):
@@ -191,11 +232,20 @@ cdef class PaperContact(ContactLaw):
         self.K_g, self.R_g = K_g, R_g
 
     cdef void normal_force(self, double delta, double delta_dot, bint active,
-                           double* force, double* switch) noexcept nogil:
-        cdef double spring = self.K_g * delta
-        cdef double damped = spring + self.R_g * delta_dot
-        switch[0] = spring if spring < damped else damped
+                           double* force, double* switch, double* spring,
+                           double* potential) noexcept nogil:
+        cdef double elastic = self.K_g * delta
+        cdef double damped = elastic + self.R_g * delta_dot
+        switch[0] = elastic if elastic < damped else damped
         force[0] = (damped if damped > 0.0 else 0.0) if active else 0.0
+        spring[0] = elastic  # V_n = K_g delta^2 / 2
+        potential[0] = 0.5 * elastic * delta
+
+    cdef double force_rate(self, double delta, double delta_dot, double delta_ddot,
+                           bint active) noexcept nogil:
+        if not active or self.K_g * delta + self.R_g * delta_dot <= 0.0:
+            return 0.0
+        return self.K_g * delta_dot + self.R_g * delta_ddot
 
 
 cdef class HuntCrossleyContact(ContactLaw):
@@ -214,12 +264,26 @@ cdef class HuntCrossleyContact(ContactLaw):
         self.K, self.n, self.lam = K, n, lam
 
     cdef void normal_force(self, double delta, double delta_dot, bint active,
-                           double* force, double* switch) noexcept nogil:
+                           double* force, double* switch, double* spring,
+                           double* potential) noexcept nogil:
         cdef double a = pow(fabs(delta), self.n)
-        cdef double spring = self.K * a if delta > 0.0 else -self.K * a
-        cdef double damped = spring + self.lam * a * delta_dot
-        switch[0] = spring if spring < damped else damped
+        cdef double elastic = self.K * a if delta > 0.0 else -self.K * a
+        cdef double damped = elastic + self.lam * a * delta_dot
+        switch[0] = elastic if elastic < damped else damped
         force[0] = (damped if damped > 0.0 else 0.0) if active else 0.0
+        spring[0] = elastic  # V_n = K |delta|^(n + 1) / (n + 1)
+        potential[0] = self.K * a * fabs(delta) / (self.n + 1.0)
+
+    cdef double force_rate(self, double delta, double delta_dot, double delta_ddot,
+                           bint active) noexcept nogil:
+        cdef double a = pow(fabs(delta), self.n)
+        cdef double elastic = self.K * a if delta > 0.0 else -self.K * a
+        cdef double da  # d|delta|^n / d delta
+        if not active or elastic + self.lam * a * delta_dot <= 0.0:
+            return 0.0
+        da = self.n * pow(fabs(delta), self.n - 1.0) * (1.0 if delta > 0.0 else -1.0)
+        return (self.K * self.n * pow(fabs(delta), self.n - 1.0) * delta_dot
+                + self.lam * (da * delta_dot * delta_dot + a * delta_ddot))
 
 
 cdef class RigidBody:

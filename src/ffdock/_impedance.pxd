@@ -12,6 +12,7 @@ cdef class ForceSensor:
     cdef readonly int n_state
     cdef double measure(self, double force, const double* s, double* s_rate,
                         double* force_rate) noexcept nogil
+    cdef double rate(self, double force, double true_rate, const double* s) noexcept nogil
 
 cdef class ForceLimitLaw:
     cdef readonly int n_state, n_mode, n_guard, n_output
@@ -19,13 +20,21 @@ cdef class ForceLimitLaw:
     cdef void limit(self, double t, int phase, double force, double force_rate, const double* y,
                     const int* mode, Limit* out, double* y_rate, double* guards,
                     double* outputs) noexcept nogil
+    cdef void rates(self, double t, int phase, double force, double force_rate, const double* y,
+                    const double* y_rate, const int* mode, double* gamma_dot,
+                    double* v_corr_dot) noexcept nogil
 
 cdef class PaperForceLimit(ForceLimitLaw):
     cdef readonly double K_ini, K_GP, K_GI, tau_r
 
+cdef enum:
+    N_ARM_BOOKS = 8                   # an arm's energy accumulators (ffdock.impedance.ARM_BOOKS)
+    N_ARM_STORED = 3                  # its stored energies (ffdock.impedance.ARM_STORED)
+
 cdef class ImpedanceArm:
     cdef readonly int d, nf
-    cdef readonly int offset          # where its state block (q_f, q_f_dot, z) starts
+    cdef readonly int offset          # where its state block (q_f, q_f_dot, z, books) starts
+    cdef readonly int books           # where its energy accumulators start
     cdef readonly double alpha, M_c, R_c, K_c, mu, beta, K_F, R_F
     cdef double MF[3]
     cdef double n[2]                  # grasp normal (world), P = n n^T
@@ -39,6 +48,10 @@ cdef class ImpedanceArm:
                       const double* vel_base, const double* Am_v, const double* Am_dv,
                       const double* base, double phi, const double* v_ref, const double* a_ref,
                       double gamma) noexcept nogil
+    cdef void energy(self, const double* x, const double* nu, const double* vel,
+                     const double* vel_base, const double* Am_v, const double* v_ref,
+                     double gamma, double gamma_dot, double v_corr_dot, double a_corr,
+                     double* dx, double* stored) noexcept nogil
 
 cdef class LoopKernel:
     cdef readonly int nv, nb, n_arms, d, n_u
@@ -60,3 +73,8 @@ cdef class LoopKernel:
     cdef int kinematics(self, const double[::1] x, tuple jacobians) except -1
     cdef int solve(self, double t, const double[::1] x, const double* v_ref, const double* a_ref,
                    const double* gammas, const double* forces, double[::1] dx) except -1
+    cdef void tip_accelerations(self, const double[::1] x, const double[::1] dx,
+                                double* out) noexcept
+    cdef void energy(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     const double* gamma_dots, const double* v_corr_dots, const double* a_corrs,
+                     double[::1] dx, double* stored, const int* stored_offsets) noexcept

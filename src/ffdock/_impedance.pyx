@@ -81,6 +81,10 @@ cdef class ForceSensor:
         force_rate[0] = s_rate[0]
         return s[0]
 
+    cdef double rate(self, double force, double true_rate, const double* s) noexcept nogil:
+        """The sensed force's rate (N/s), given the true force's rate ``true_rate``."""
+        return true_rate if self.n_state == 0 else (force - s[0]) / self.tau
+
     def sense(self, double force, double state=0.0):
         """:meth:`measure` from Python: ``(sensed force, its rate)``, N and N/s."""
         cdef double rate, s_rate
@@ -113,6 +117,14 @@ cdef class ForceLimitLaw:
         """Fill ``out``, ``y_rate``, ``guards`` and ``outputs`` at time ``t`` in ``phase``."""
         out.gamma, out.v_corr, out.a_corr = 1.0, 0.0, 0.0
         outputs[0] = 1.0
+
+    cdef void rates(self, double t, int phase, double force, double force_rate, const double* y,
+                    const double* y_rate, const int* mode, double* gamma_dot,
+                    double* v_corr_dot) noexcept nogil:
+        """The true rates ``d gamma/dt`` (1/s) and ``d v_corr/dt`` (m/s^2), given the rates of the
+        sensed force (N/s) and of the law's state; the closed loop holds both in ``M_c e_dot``
+        (but for ``a_corr``), so the energy books count what that holding injects."""
+        gamma_dot[0] = v_corr_dot[0] = 0.0
 
     def evaluate(self, double force, y, mode, double force_rate=0.0, double t=0.0,
                  int phase=0):
@@ -166,6 +178,12 @@ cdef class PaperForceLimit(ForceLimitLaw):
             y_rate[0] = 0.0
         outputs[0] = out.gamma
 
+    cdef void rates(self, double t, int phase, double force, double force_rate, const double* y,
+                    const double* y_rate, const int* mode, double* gamma_dot,
+                    double* v_corr_dot) noexcept nogil:
+        v_corr_dot[0] = 0.0
+        gamma_dot[0] = -(self.K_GP * force_rate + self.K_GI * y_rate[0]) if mode[0] else 0.0
+
 
 # --------------------------------------------------------------------------- one arm
 
@@ -174,7 +192,14 @@ cdef class ImpedanceArm:
     """One arm's impedance controller with its virtual foundation (MODEL.md section 3).
 
     Its state block, at ``offset``: the foundation pose ``q_f`` (``nf``), its
-    velocity (``nf``) and the error integral ``z`` (``d``).
+    velocity (``nf``), the error integral ``z`` (``d``), then its energy books
+    (:data:`ffdock.impedance.ARM_BOOKS`, J): the work of its actuators
+    ``mu u . (J_theta theta_dot)`` (physical domain), and in the controller domain the
+    work through the reference port ``u . v_ref``, out through the measurement port
+    ``u . v_m``, into the foundation by its drive ``beta u . v_tf`` and out of the error's
+    junction by its feedback ``(1 - gamma) u . P v_tf`` (drive and feedback are not one
+    power bond: their difference is what the coupling injects), injected by the
+    force-limit law into ``M_c`` (:meth:`energy`), and dissipated by ``R_c`` and ``R_F``.
 
     Parameters
     ----------
@@ -197,6 +222,7 @@ cdef class ImpedanceArm:
             raise ValueError(f"ImpedanceArm: d = {d} with a normal of {len(normal)} entries; "
                              "expected d in (1, 2) and a normal of d entries")
         self.d, self.nf, self.offset = d, (3 if d == 2 else 1), offset
+        self.books = offset + 2 * self.nf + d
         self.alpha, self.M_c, self.R_c, self.K_c = alpha, M_c, R_c, K_c
         self.mu, self.beta, self.K_F, self.R_F = mu, beta, K_f, R_f
         self.MF[0], self.MF[1], self.MF[2] = (M_f, M_f, I_f) if d == 2 else (M_f, 0.0, 0.0)
@@ -249,6 +275,50 @@ cdef class ImpedanceArm:
             self.e[r] = v_ref[r] - Am_v[r] - g1 * self.n[r] * n_vtf
             self.b_u[r] = (self.M_c * (a_ref[r] - Am_dv[r] - g1 * self.n[r] * n_drift)
                            + self.R_c * self.e[r] + self.K_c * z[r])
+
+    cdef void energy(self, const double* x, const double* nu, const double* vel,
+                     const double* vel_base, const double* Am_v, const double* v_ref,
+                     double gamma, double gamma_dot, double v_corr_dot, double a_corr,
+                     double* dx, double* stored) noexcept nogil:
+        """The arm's books after :meth:`prepare` and the solve: their rates into ``dx`` (W), its
+        stored energies into ``stored`` (J): ``M_c |e|^2 / 2 + K_c |z|^2 / 2``, the foundation's
+        kinetic ``q_f_dot^T M_F q_f_dot / 2`` and potential ``K_F |q_f|^2 / 2``.
+
+        ``nu = -mu u``. With ``e`` depending on ``gamma`` and on ``v_ref``, whose correction by
+        the force-limit law has the true rate ``v_corr_dot`` (the closed loop used ``a_corr``),
+        ``d(M_c |e|^2 / 2)/dt = e . (u - R_c e - K_c z) + M_c e . (gamma_dot P v_tf +
+        (v_corr_dot - a_corr) n)``: the last term is the law's injection.
+        """
+        cdef int nf = self.nf, d = self.d, r, j, b = self.books
+        cdef const double* q_f = x + self.offset
+        cdef const double* q_f_dot = x + self.offset + nf
+        cdef const double* z = x + self.offset + 2 * nf
+        cdef double u, n_vtf = 0.0, n_e = 0.0, act = 0.0, ref = 0.0, meas = 0.0, drive = 0.0
+        cdef double feedback = 0.0
+        cdef double v_tf, e2 = 0.0, z2 = 0.0, kin = 0.0, pot = 0.0, diss_f = 0.0
+        for j in range(nf):
+            n_vtf += self.nJf[j] * q_f_dot[j]
+            kin += 0.5 * self.MF[j] * q_f_dot[j] * q_f_dot[j]
+            pot += 0.5 * self.K_F * q_f[j] * q_f[j]
+            diss_f += self.R_F * q_f_dot[j] * q_f_dot[j]
+        for r in range(d):
+            u = -nu[r] / self.mu
+            v_tf = 0.0
+            for j in range(nf):
+                v_tf += self.Jf[r][j] * q_f_dot[j]
+            act += -nu[r] * (vel[r] - vel_base[r])
+            ref += u * v_ref[r]
+            meas += u * Am_v[r]
+            drive += self.beta * u * v_tf
+            feedback += (1.0 - gamma) * u * self.n[r] * n_vtf
+            n_e += self.n[r] * self.e[r]
+            e2 += self.e[r] * self.e[r]
+            z2 += z[r] * z[r]
+        dx[b], dx[b + 1], dx[b + 2], dx[b + 3], dx[b + 4] = act, ref, meas, drive, feedback
+        dx[b + 5] = self.M_c * n_e * (gamma_dot * n_vtf + v_corr_dot - a_corr)
+        dx[b + 6], dx[b + 7] = self.R_c * e2, diss_f
+        stored[0] = 0.5 * self.M_c * e2 + 0.5 * self.K_c * z2
+        stored[1], stored[2] = kin, pot
 
 
 # --------------------------------------------------------------------------- the closed loop
@@ -450,6 +520,31 @@ cdef class LoopKernel:
                 dx[off + 2 * arm.nf + r] = arm.e[r]
         return 0
 
+    cdef void tip_accelerations(self, const double[::1] x, const double[::1] dx,
+                                double* out) noexcept:
+        """The tips' accelerations ``J v_dot + J_dot v`` (n_arms d) after :meth:`solve`."""
+        cdef int i, j, nv = self.nv
+        cdef double s
+        for i in range(self.n_u):
+            s = 0.0
+            for j in range(nv):
+                s += self.J[i, j] * dx[nv + j] + self.Jd[i, j] * x[nv + j]
+            out[i] = s
+
+    cdef void energy(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     const double* gamma_dots, const double* v_corr_dots, const double* a_corrs,
+                     double[::1] dx, double* stored, const int* stored_offsets) noexcept:
+        """Every arm's books after :meth:`solve` (:meth:`ImpedanceArm.energy`); arm ``k``'s stored
+        energies go to ``stored + stored_offsets[k]``."""
+        cdef int k, i
+        cdef ImpedanceArm arm
+        for k in range(self.n_arms):
+            arm = <ImpedanceArm>self.arms[k]
+            i = self.d * k
+            arm.energy(&x[0], &self.nu[i], &self.vel[i], &self.vel_base[i], &self.Am_v[i],
+                       &v_ref[i], gammas[k], gamma_dots[k], v_corr_dots[k], a_corrs[k], &dx[0],
+                       stored + stored_offsets[k])
+
     # ------------------------------------------------------------------ from Python
 
     def tip_state(self, x, tuple jacobians):
@@ -461,11 +556,13 @@ cdef class LoopKernel:
         return pos.copy(), vel.copy()
 
     def derivative(self, x, tuple jacobians, v_ref, a_ref, gammas, forces, int size):
-        """One evaluation from Python: ``(dx, u, e, tau)``.
+        """One evaluation from Python: ``(dx, u, e, tau, stored)``.
 
         ``x`` is a state of ``size`` entries (the robot's block first, each arm's at its
         offset); ``v_ref``, ``a_ref`` and ``forces`` are ``(n_arms, d)``, ``gammas``
-        ``(n_arms,)``. ``dx`` has ``size`` entries; those of other blocks are left at 0.
+        ``(n_arms,)``, held (their rates are zero). ``dx`` has ``size`` entries, the books'
+        rates among them; those of other blocks are left at 0. ``stored`` is ``(n_arms,
+        N_ARM_STORED)``, each arm's stored energies.
         """
         cdef double[::1] xs = np.ascontiguousarray(x, dtype=float)
         cdef double[::1] vr = np.ascontiguousarray(v_ref, dtype=float).reshape(-1)
@@ -473,19 +570,27 @@ cdef class LoopKernel:
         cdef double[::1] g = np.ascontiguousarray(gammas, dtype=float).reshape(-1)
         cdef double[::1] f = np.ascontiguousarray(forces, dtype=float).reshape(-1)
         cdef int k
+        cdef ImpedanceArm arm
         if (xs.shape[0] != size or vr.shape[0] != self.n_u or ar.shape[0] != self.n_u
                 or f.shape[0] != self.n_u or g.shape[0] != self.n_arms):
             raise ValueError(f"LoopKernel.derivative: expected x of {size}, references and "
                              f"forces of {self.n_arms} x {self.d}, {self.n_arms} gammas")
         for k in range(self.n_arms):
             arm = <ImpedanceArm>self.arms[k]
-            if not 2 * self.nv <= arm.offset <= size - 2 * arm.nf - self.d:
+            if not 2 * self.nv <= arm.offset <= size - 2 * arm.nf - self.d - N_ARM_BOOKS:
                 raise ValueError("LoopKernel.derivative: an arm's block lies outside x")
         dx = np.zeros(size)
+        stored = np.zeros((self.n_arms, N_ARM_STORED))
+        zeros = np.zeros(self.n_arms)
+        offsets = np.arange(0, N_ARM_STORED * self.n_arms, N_ARM_STORED, dtype=np.intc)
+        cdef double[::1] zs = zeros
+        cdef double[:, ::1] st = stored
+        cdef int[::1] offs = offsets
         self.kinematics(xs, jacobians)
         self.solve(0.0, xs, &vr[0], &ar[0], &g[0], &f[0], dx)
+        self.energy(xs, &vr[0], &g[0], &zs[0], &zs[0], &zs[0], dx, &st[0, 0], &offs[0])
         shape = (self.n_arms, self.d)
         u = -np.asarray(self.nu).reshape(shape) / np.array(
             [(<ImpedanceArm>a).mu for a in self.arms])[:, None]
         e = np.array([[(<ImpedanceArm>a).e[r] for r in range(self.d)] for a in self.arms])
-        return dx, u, e, self.tau.copy()
+        return dx, u, e, self.tau.copy(), stored

@@ -18,7 +18,13 @@ Layouts (made by :mod:`ffdock.system`, checked here): the state ``x`` of
 contact mode and its force-limit law's modes); the guard values (each arm's
 contact ``switch`` and ``normal - crush_limit``, then its law's guards) and the
 outputs (each arm's contact terms, :data:`ffdock._grasp.N_CONTACT_TERMS`, its sensed
-force, then its law's outputs).
+force, its law's outputs, then its controller's stored energies).
+
+After the solve, the energy books (:meth:`DockingKernel.rhs`): each contact
+integrates what it dissipates, each arm's controller its books
+(:meth:`ffdock._impedance.ImpedanceArm.energy`), which need the true rates of the
+terms the closed loop holds: from the tips' and the object's accelerations the
+compression's, the contact force's, the sensed force's and the law's.
 """
 
 from libc.math cimport cos, sin, isfinite
@@ -27,6 +33,7 @@ import numpy as np
 
 from ffdock._grasp cimport ContactLaw, ContactTerms, Face, Geometry, RigidBody, N_CONTACT_TERMS
 from ffdock._impedance cimport ForceLimitLaw, ForceSensor, ImpedanceArm, Limit, LoopKernel
+from ffdock._impedance cimport N_ARM_STORED
 
 
 cdef class PaperPath:
@@ -109,16 +116,19 @@ cdef class DockingKernel:
     cdef RigidBody body
     cdef PaperPath path
     cdef readonly int n_arms, size, obj, n_mode
-    cdef int[::1] sensor_state, limit_state, contact_mode, limit_mode, contact_guard, limit_guard
-    cdef int[::1] contact_output, sensor_output, limit_output
-    cdef double[::1] forces, gammas, v_ref, a_ref, scratch
+    cdef int[::1] contact_state, sensor_state, limit_state, contact_mode, limit_mode
+    cdef int[::1] contact_guard, limit_guard, contact_output, sensor_output, limit_output
+    cdef int[::1] controller_output
+    cdef double[::1] forces, gammas, v_ref, a_ref, scratch, a_corrs, tip_acc
+    cdef double[::1] gamma_dots, v_corr_dots
     cdef readonly object guards, outputs
     cdef double[::1] _guards, _outputs
 
     def __init__(self, *, LoopKernel loop, tuple faces, tuple contacts, tuple sensors,
                  tuple limits, RigidBody body, PaperPath path, int size, int obj, int n_mode,
-                 sensor_state, limit_state, contact_mode, limit_mode, contact_guard, limit_guard,
-                 int n_guard, contact_output, sensor_output, limit_output, int n_output):
+                 contact_state, sensor_state, limit_state, contact_mode, limit_mode,
+                 contact_guard, limit_guard, int n_guard, contact_output, sensor_output,
+                 limit_output, controller_output, int n_output):
         cdef int n = loop.n_arms, k, most_state = 0, most_mode = 0, most_guard = 0, most_out = 0
         cdef ForceLimitLaw law
         if loop.d != 2 or not (len(faces) == len(contacts) == len(sensors) == len(limits) == n
@@ -140,6 +150,7 @@ cdef class DockingKernel:
         self.sensors = sensors
         self.body, self.path = body, path
         self.n_arms, self.size, self.obj, self.n_mode = n, size, obj, n_mode
+        self.contact_state = _ints("contact_state", contact_state, n, 0, size - 1)
         self.sensor_state = _ints("sensor_state", sensor_state, n, 0, size - most_state)
         self.limit_state = _ints("limit_state", limit_state, n, 0, size - most_state)
         self.contact_mode = _ints("contact_mode", contact_mode, n, 1, n_mode - 1)
@@ -150,8 +161,12 @@ cdef class DockingKernel:
                                     n_output - N_CONTACT_TERMS)
         self.sensor_output = _ints("sensor_output", sensor_output, n, 0, n_output - 1)
         self.limit_output = _ints("limit_output", limit_output, n, 0, n_output - most_out)
+        self.controller_output = _ints("controller_output", controller_output, n, 0,
+                                       n_output - N_ARM_STORED)
         self.forces, self.v_ref, self.a_ref = np.zeros(2 * n), np.zeros(2 * n), np.zeros(2 * n)
         self.gammas, self.scratch = np.zeros(n), np.zeros(max(most_state, 1))
+        self.a_corrs, self.gamma_dots, self.v_corr_dots = np.zeros(n), np.zeros(n), np.zeros(n)
+        self.tip_acc = np.zeros(2 * n)
         self.guards, self.outputs = np.zeros(n_guard), np.zeros(n_output)
         self._guards, self._outputs = self.guards, self.outputs
 
@@ -200,6 +215,10 @@ cdef class DockingKernel:
             self._outputs[o + 3], self._outputs[o + 4] = c.tangential, c.compression
             self._outputs[o + 5], self._outputs[o + 6] = c.compression_rate, c.slip
             self._outputs[o + 7] = c.switch
+            self._outputs[o + 8], self._outputs[o + 9] = c.potential, c.dissipation
+            self._outputs[o + 10] = c.power
+            if dx != NULL:
+                dx[self.contact_state[k]] = c.dissipation
             i = self.contact_guard[k]
             self._guards[i], self._guards[i + 1] = c.switch, c.normal - contact.crush_limit
             rate = &dx[self.sensor_state[k]] if dx != NULL else &self.scratch[0]
@@ -209,11 +228,45 @@ cdef class DockingKernel:
             law.limit(t, mode[0], sensed, sensed_rate, &x[self.limit_state[k]],
                       &mode[self.limit_mode[k]], &lim, rate, &self._guards[self.limit_guard[k]],
                       &self._outputs[self.limit_output[k]])
-            self.gammas[k] = lim.gamma
+            self.gammas[k], self.a_corrs[k] = lim.gamma, lim.a_corr
             arm = <ImpedanceArm>self.loop.arms[k]
             for r in range(2):
                 self.v_ref[2 * k + r] += lim.v_corr * arm.n[r]
                 self.a_ref[2 * k + r] += lim.a_corr * arm.n[r]
+
+    cdef void _books(self, double t, const double[::1] x, const int[::1] mode,
+                     double[::1] dx) noexcept:
+        """The energy books after the solve: the true rates of what the closed loop held (the
+        compression's, each contact force's, its sensed force's, its law's), then each arm's
+        controller books."""
+        cdef int k, o = self.obj, s_off
+        cdef Face face
+        cdef ContactLaw contact
+        cdef ForceSensor sensor
+        cdef ForceLimitLaw law
+        cdef Geometry g
+        cdef ContactTerms c
+        cdef double delta_ddot, force_rate, sensed, sensed_rate, ignored
+        self.loop.tip_accelerations(x, dx, &self.tip_acc[0])
+        for k in range(self.n_arms):
+            face = <Face>self.faces[k]
+            contact = <ContactLaw>self.contacts[k]
+            sensor = <ForceSensor>self.sensors[k]
+            law = <ForceLimitLaw>self.limits[k]
+            face.geometry(&self.loop.pos[2 * k], &self.loop.vel[2 * k], &x[o], &g)
+            contact.evaluate(&g, mode[self.contact_mode[k]], &c)
+            delta_ddot = face.compression_acceleration(&g, &self.tip_acc[2 * k], &x[o], &dx[o + 3])
+            force_rate = contact.force_rate(g.delta, g.delta_dot, delta_ddot,
+                                            mode[self.contact_mode[k]])
+            s_off = self.sensor_state[k]
+            sensed = sensor.measure(c.normal, &x[s_off], &self.scratch[0], &ignored)
+            sensed_rate = sensor.rate(c.normal, force_rate, &x[s_off])
+            law.rates(t, mode[0], sensed, sensed_rate, &x[self.limit_state[k]],
+                      &dx[self.limit_state[k]], &mode[self.limit_mode[k]], &self.gamma_dots[k],
+                      &self.v_corr_dots[k])
+        self.loop.energy(x, &self.v_ref[0], &self.gammas[0], &self.gamma_dots[0],
+                         &self.v_corr_dots[0], &self.a_corrs[0], dx, &self._outputs[0],
+                         &self.controller_output[0])
 
     def rhs(self, double t, const double[::1] x, const int[::1] mode, tuple jacobians):
         """The state's time derivative (a new array) in ``mode``.
@@ -235,6 +288,7 @@ cdef class DockingKernel:
             out[o + i] = x[o + 3 + i]
         self.body.acceleration(&x[o], self.n_arms, &self.loop.pos[0], &self.forces[0],
                                &out[o + 3])
+        self._books(t, x, mode, out)
         for i in range(self.size):
             if not isfinite(out[i]):
                 raise FloatingPointError(f"non-finite state derivative (entry {i})")
@@ -244,7 +298,8 @@ cdef class DockingKernel:
                 const double[:, :] tip_vel):
         """Only the guards and the outputs at ``(t, x)``, from the tips' velocities
         ``(n_arms, >= 2)`` of a Pinocchio pass at ``x`` (forward kinematics and the frames'
-        placements)."""
+        placements): every output but the controllers' stored energies, which need the
+        closed loop's solve (:meth:`rhs`)."""
         cdef int k
         self._check(x, mode)
         if tip_vel.shape[0] != self.n_arms or tip_vel.shape[1] < 2:

@@ -199,6 +199,22 @@ def _print_summary(summary: dict, out: Path) -> None:
                 f"linear {drift['linear_rel']:.2e}, angular {drift['angular_rel']:.2e}",
             )
         )
+    energy, residual = summary["energy"], summary["energy_residual"]
+    if energy:
+        rows.append(
+            (
+                "energy dissipated",
+                f"physical {energy['dissipated_physical_J']:.3g} J, "
+                f"controller {energy['dissipated_controller_J']:.3g} J",
+            )
+        )
+        rows.append(("peak actuator power", f"{energy['peak_actuator_power_W']:.3g} W"))
+        rows.append(
+            (
+                "energy residual (rel.)",
+                f"physical {residual['physical']:.2e}, controller {residual['controller']:.2e}",
+            )
+        )
     rows.append(("grasp lost / crushed", f"{summary['grasp_lost']} / {summary['crushed']}"))
     rows.append(
         (

@@ -55,6 +55,7 @@ __all__ = [
     "mass_matrix",
     "minimal_coordinates",
     "momentum",
+    "momentum_from_data",
     "nonlinear_effects",
     "paper_from_q",
     "q_from_paper",
@@ -567,7 +568,7 @@ class RobotPass:
         pin.computeCentroidalMomentum(model, data, q, v)
         pin.updateFramePlacements(model, data)
         motions = [get() for get in self._velocities]  # alive while their views are read
-        return (np.array([m.linear for m in motions]), *_momentum_about_origin(data))
+        return (np.array([m.linear for m in motions]), *momentum_from_data(data))
 
 
 # --------------------------------------------------------------------------- dynamics
@@ -641,14 +642,15 @@ def momentum(
     momentum, moved from the centre of mass to the origin.
     """
     pin.computeCentroidalMomentum(robot.model, data, q, v)
-    return _momentum_about_origin(data)
+    return momentum_from_data(data)
 
 
-def _momentum_about_origin(data: pin.Data) -> tuple[np.ndarray, np.ndarray]:
-    """``(p, L)`` about the world origin from the centroidal momentum left in ``data``.
+def momentum_from_data(data: pin.Data) -> tuple[np.ndarray, np.ndarray]:
+    """``(p, L)`` about the world origin from the centroidal momentum a pass left in ``data``.
 
-    Pinocchio's ``hg`` is expressed at the centre of mass with world axes; the
-    frame at the centre of mass acts on it as a force: ``L = L_G + c x p``.
+    ``computeCentroidalMomentum`` or ``computeAllTerms`` leave it: Pinocchio's ``hg`` is
+    expressed at the centre of mass with world axes; the frame at the centre of mass
+    acts on it as a force: ``L = L_G + c x p``.
     """
     h = pin.SE3(_EYE3, data.com[0]).act(data.hg)
     return h.linear.copy(), h.angular.copy()

@@ -53,12 +53,14 @@ __all__ = [
     "contact_force",
     "contact_switch",
     "object_acceleration",
+    "object_kinetic_energy",
     "object_momentum",
 ]
 
 #: The outputs of every contact law, in the order its kernel writes them (SI units, world):
 #: the force on the tip (x, y), the normal force F, the pad force F_t, the compression
-#: delta, its rate, the tangential offset s from the pad's anchor, and the switch.
+#: delta, its rate, the tangential offset s from the pad's anchor, the switch, and its
+#: energy: stored (J), dissipated (W) and put in by the bodies (W).
 CONTACT_OUTPUTS = (
     "force_x",
     "force_y",
@@ -68,6 +70,9 @@ CONTACT_OUTPUTS = (
     "compression_rate",
     "slip",
     "switch",
+    "potential",
+    "dissipation",
+    "power",
 )
 
 
@@ -101,6 +106,16 @@ class PadParams:
 
     law: ClassVar[str] = ""
     """The law's name in a scenario (``[contact] law = ...``); set by each law."""
+    #: The contact's state: the energy it has dissipated since t = 0 (J), its book.
+    STATES: ClassVar[tuple[str, ...]] = ("D",)
+    #: Where a jump of its stored energy goes (output, state, sign), by what made it (a mode
+    #: switch, the manoeuvre's phase): a contact opening with its spring still compressed
+    #: loses that energy as the spring relaxes free of the object (massless: at once), and
+    #: it is counted as dissipated.
+    JUMPS: ClassVar[dict[str, tuple[tuple[str, str, float], ...]]] = {
+        "switch": (("potential", "D", -1.0),),
+        "phase": (("potential", "D", -1.0),),
+    }
     #: The law's modes, guards (values its kernel writes: the switch, then the crush
     #: margin ``F - crush_limit``) and what each guard does.
     MODES: ClassVar[tuple[str, ...]] = ("in_contact",)
@@ -200,6 +215,12 @@ class Contact(NamedTuple):
     """Tangential offset s of the tip from the pad's anchor."""
     switch: float
     """The law's switch, N: in contact where > 0."""
+    potential: float = 0.0
+    """Energy stored in the gripper and the pad, J (0 out of contact)."""
+    dissipation: float = 0.0
+    """Power dissipated, W (>= 0)."""
+    power: float = 0.0
+    """Power the tip and the object put into the contact, ``F delta_dot - F_t s_dot``, W."""
 
     @property
     def friction_ratio(self) -> float:
@@ -279,3 +300,10 @@ def object_momentum(params: ObjectParams, pose: np.ndarray, twist: np.ndarray) -
         np.moveaxis(twist, -1, 0),
     )
     return np.stack([m * vx, m * vy, params.inertia * w + m * (x * vy - y * vx)], axis=-1)
+
+
+def object_kinetic_energy(params: ObjectParams, twist: np.ndarray) -> np.ndarray:
+    """The object's kinetic energy ``M_b |v|^2 / 2 + I_b omega^2 / 2`` (J) for rates (..., 3)."""
+    twist = np.asarray(twist, dtype=float)
+    v2 = twist[..., 0] ** 2 + twist[..., 1] ** 2
+    return 0.5 * params.mass * v2 + 0.5 * params.inertia * twist[..., 2] ** 2

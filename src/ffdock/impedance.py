@@ -42,7 +42,28 @@ from .hybrid import Switch, Watch
 
 _impedance = load("_impedance")
 
+#: Each arm's energy books, integrated in its controller's state (J), in the order its kernel
+#: writes their rates: the work of its actuators on the robot (physical domain); the work in
+#: through the reference port, out through the measurement port, into the foundation by
+#: its drive, out of the error's junction by the foundation's feedback, injected by the
+#: force-limit law; dissipated by R_c and by R_F.
+ARM_BOOKS = (
+    "W_actuator",
+    "W_reference",
+    "W_measurement",
+    "W_drive",
+    "W_feedback",
+    "W_law",
+    "D_controller",
+    "D_foundation",
+)
+#: Each arm's stored energies in the controller domain (J), as its kernel writes them:
+#: M_c |e|^2 / 2 + K_c |z|^2 / 2, and the foundation's kinetic and potential energy.
+ARM_STORED = ("V_controller", "T_foundation", "V_foundation")
+
 __all__ = [
+    "ARM_BOOKS",
+    "ARM_STORED",
     "FORCE_LIMIT_LAWS",
     "AdaptiveGainParams",
     "ClosedLoop",
@@ -67,6 +88,15 @@ class ControllerParams:
     Table II lists the controller in rotational units (N m/rad); MODEL.md reads
     them as the task-space values below, the same numbers in N/m, N s/m and kg.
     """
+
+    #: Where a jump of its stored energy M_c |e|^2 / 2 goes (output, state, sign), by what
+    #: made it: e jumps with gamma where a force-limit law switches (where the paper's force
+    #: control stops, Y reset), which the law injected; and with the reference velocity at
+    #: t0 (Eqs 16-19), which the reference port injected.
+    JUMPS: ClassVar[dict[str, tuple[tuple[str, str, float], ...]]] = {
+        "switch": (("V_controller", "W_law", 1.0),),
+        "phase": (("V_controller", "W_reference", 1.0),),
+    }
 
     K_c: float = 1000.0
     """Controller stiffness K_c, N/m (Table II, "Controller stiffness")."""
@@ -268,15 +298,16 @@ class ClosedLoop:
     The state it integrates (its own block, documented here; the docking
     system lays out its own state from its parts, :mod:`ffdock.system`):
 
-    ========================  ============  ==========================================
-    slice                     size          meaning
-    ========================  ============  ==========================================
-    ``qm``                    nv            base pose (x, y, phi) world, joint angles
-    ``v``                     nv            Pinocchio velocity (base part in base frame)
-    per arm ``k``: ``q_f``    nf            foundation pose (x_f, y_f, phi_f), rest 0
-    per arm ``k``: ``q_f_d``  nf            foundation velocity
-    per arm ``k``: ``z``      d             integral of the velocity error e (m)
-    ========================  ============  ==========================================
+    ==========================  ============  ========================================
+    slice                       size          meaning
+    ==========================  ============  ========================================
+    ``qm``                      nv            base pose (x, y, phi) world, joint angles
+    ``v``                       nv            Pinocchio velocity (base part in base frame)
+    per arm ``k``: ``q_f``      nf            foundation pose (x_f, y_f, phi_f), rest 0
+    per arm ``k``: ``q_f_d``    nf            foundation velocity
+    per arm ``k``: ``z``        d             integral of the velocity error e (m)
+    per arm ``k``: the books    8             :data:`ARM_BOOKS`, J, 0 at the start
+    ==========================  ============  ========================================
 
     with ``d = robot.task_dim`` and ``nf = 3`` in the plane (x, y, rotation),
     ``nf = 1`` in one DOF. The controller reads the robot's state only; it never
@@ -341,16 +372,17 @@ class ClosedLoop:
             if n.shape != (d,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) == 0:
                 raise InputError(f"normals[{k}]", f"got {n}", f"expected a non-zero {d}-vector")
             unit.append(n / np.linalg.norm(n))
-        block = 2 * nf + d
+        block = 2 * nf + d + len(ARM_BOOKS)
         if (offsets is None) != (size is None):
             raise InputError("offsets", "given without size", "expected both or neither")
         if offsets is None:
             offsets, size = [2 * nv + k * block for k in range(na)], 2 * nv + na * block
         self.size = int(size)
         self.arm_slices = [
-            (slice(o, o + nf), slice(o + nf, o + 2 * nf), slice(o + 2 * nf, o + block))
+            (slice(o, o + nf), slice(o + nf, o + 2 * nf), slice(o + 2 * nf, o + 2 * nf + d))
             for o in offsets
         ]
+        self.book_slices = [slice(o + 2 * nf + d, o + block) for o in offsets]
         c, fp = controller, foundation
         self.arms = tuple(
             _impedance.ImpedanceArm(
@@ -422,7 +454,10 @@ class ClosedLoop:
             External forces acting on the tips, (n_arms, d) in N, world frame.
         diagnostics : bool
             Also return a dict with ``u`` (n_arms, d), ``e`` (n_arms, d), ``tau``
-            (nv,) generalised actuator force and ``task_force`` ``mu u`` (n_arms, d).
+            (nv,) generalised actuator force, ``task_force`` ``mu u`` (n_arms, d) and
+            ``stored`` (n_arms, 3), each arm's :data:`ARM_STORED` energies (J); the rates
+            of its :data:`ARM_BOOKS` are in the derivative (W), with gamma and the
+            references held.
 
         Returns
         -------
@@ -434,12 +469,14 @@ class ClosedLoop:
             self.kinematics(x)
         shape = (self.n_arms, self.d)
         forces = np.zeros(shape) if tip_forces is None else tip_forces
-        dx, u, e, tau = self.kernel.derivative(
+        dx, u, e, tau, stored = self.kernel.derivative(
             x[: self.size], self._jacobians, v_ref, a_ref, gammas, forces, self.size
         )
         if not diagnostics:
             return dx
-        return dx, {"u": u, "e": e, "tau": tau, "task_force": self.controller.mu * u}
+        return dx, {
+            "u": u, "e": e, "tau": tau, "task_force": self.controller.mu * u, "stored": stored,
+        }  # fmt: skip
 
 
 def load_one_dof_robot() -> dy.Robot:

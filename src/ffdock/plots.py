@@ -205,6 +205,84 @@ def _friction(result):
     return fig
 
 
+def _energy(result):
+    """Stored energy per element (stacked), dissipated energy per element, each domain's residual."""
+    fig = Figure(figsize=(8.0, 9.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    stored_ax, dissipated_ax, residual_ax = fig.subplots(3, 1, sharex=True)
+    e, t, tips = result.energy, result.t, result.tips
+    stored = [("T_robot", "robot kinetic"), ("T_object", "object kinetic")]
+    dissipated = []
+    for tip in tips:
+        stored += [
+            (f"V_contact_{tip}", f"contact, {tip}"),
+            (f"V_controller_{tip}", f"controller M_c, K_c, {tip}"),
+            (f"T_foundation_{tip}", f"foundation kinetic, {tip}"),
+            (f"V_foundation_{tip}", f"foundation spring, {tip}"),
+        ]
+        dissipated += [
+            (f"D_contact_{tip}", f"contact, {tip}"),
+            (f"D_controller_{tip}", f"controller R_c, {tip}"),
+            (f"D_foundation_{tip}", f"foundation R_f, {tip}"),
+        ]
+    stored_ax.stackplot(t, *(e[k] for k, _ in stored), labels=[label for _, label in stored])
+    stored_ax.set(ylabel="stored energy (J)", title="Energy stored by each element (stacked)")
+    stored_ax.legend(fontsize="x-small", ncol=2, loc="upper left")
+    for k, label in dissipated:
+        dissipated_ax.plot(t, e[k], lw=1.4, label=label)
+    dissipated_ax.set(
+        ylabel="dissipated since t = 0 (J)", title="Energy dissipated by each element"
+    )
+    dissipated_ax.legend(fontsize="x-small", ncol=2)
+    for domain in ("physical", "controller"):
+        residual_ax.plot(t, e[f"residual_{domain}"], lw=1.2, label=f"{domain} domain")
+    rel = result.energy_residual()
+    residual_ax.set(
+        xlabel="time (s)",
+        ylabel="residual (J)",
+        title=(
+            "Books' residual, stored - stored(0) - work + dissipated\n("
+            + ", ".join(f"{d} {v:.1e}" for d, v in rel.items())
+            + " of the largest energy exchanged)"
+        ),
+    )
+    residual_ax.ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
+    residual_ax.legend(fontsize="small")
+    for ax in (stored_ax, dissipated_ax, residual_ax):
+        _t0_line(ax, result)
+        ax.grid(alpha=0.3)
+    return fig
+
+
+def _power(result):
+    """The power through each arm's main ports, with force control's start marked."""
+    fig = Figure(figsize=(8.0, 5.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    styles = {
+        "P_actuator": ("-", "actuators into the robot"),
+        "P_contact": (":", "into the contact"),
+        "P_drive": ("--", "drive into the foundation"),
+        "P_feedback": ("-.", "foundation's feedback"),
+    }
+    for k, tip in enumerate(result.tips):
+        for name, (style, label) in styles.items():
+            ax.plot(
+                result.t, result.power[f"{name}_{tip}"], style, color=_colour(k), lw=1.3,
+                label=f"{label}, {tip}",
+            )  # fmt: skip
+    _t0_line(ax, result)
+    _event_marks(ax, result, {"force_control_on"}, {"color": "tab:green", "lw": 0.6, "alpha": 0.6})
+    ax.set(
+        xlabel="time (s)",
+        ylabel="power (W)",
+        title="Power through the ports (green: force control on, F at F_lim)",
+    )
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="x-small", ncol=2)
+    return fig
+
+
 #: The figures of the whole run, by file name (the per-arm ones are :func:`figures`'s).
 FIGURES = {
     "fig14_base_rotation.png": _base_rotation,
@@ -213,6 +291,8 @@ FIGURES = {
     "momentum_drift.png": _momentum,
     "object_path.png": _object_path,
     "friction_ratio.png": _friction,
+    "energy.png": _energy,
+    "power.png": _power,
 }
 
 

@@ -1,10 +1,27 @@
-"""A run's result: its series, sampled from the parts, its summary figures and its files.
+"""A run's result: its series, sampled from the parts, its energy books, its summary and files.
 
 :func:`collect` turns what :func:`ffdock.simulate.simulate` integrated (the
 states on the sample grid and the modes they were in) into a :class:`Result`:
-per sample, one Pinocchio pass for the tips and the robot's momentum and the
-compiled parts' outputs (:meth:`ffdock.system.DockingSystem.observe`), so every
-series is the parts' own law at that sample. Arrays are time-major and read-only.
+per sample, one evaluation of the right-hand side
+(:meth:`ffdock.system.DockingSystem.samples`: the Pinocchio pass for the tips, the
+robot's momentum and kinetic energy, and the compiled parts), so every series is
+the parts' own law at that sample. Arrays are time-major and read-only.
+
+The energy books (:attr:`Result.energy`, J, and :attr:`Result.power`, W), per
+domain, each element named after its arm's tip:
+
+- physical: stored ``T_robot`` (Pinocchio's ``v^T M v / 2``), ``T_object`` and each
+  contact's ``V_contact``; the actuators' work ``W_actuator`` in; each contact's
+  dissipated ``D_contact``;
+- controller: stored ``V_controller`` (``M_c |e|^2 / 2 + K_c |z|^2 / 2``),
+  ``T_foundation``, ``V_foundation``; the work in ``W_reference - W_measurement +
+  W_drive - W_feedback + W_law`` (the reference and measurement ports, the
+  foundation's drive and feedback, which are not one power bond, and the force-limit
+  law's modulation); dissipated ``D_controller`` and ``D_foundation``.
+
+The works and dissipations are integrated by the solver with the state; for each
+domain ``stored(t) - stored(0) - work(t) + dissipated(t)`` is its residual, which
+:meth:`Result.energy_residual` reports relative to the largest energy exchanged.
 
 What is derived from the parts (:data:`ffdock.system.DockingSystem.parts`):
 :attr:`Result.series` holds every per-arm output of every part as
@@ -26,12 +43,31 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .grasp import Face, object_momentum
+from .grasp import Face, object_kinetic_energy, object_momentum
+from .impedance import ARM_BOOKS, ARM_STORED
 from .io import atomic_write_bytes, atomic_write_text
 from .scenario import Scenario, scenario_to_dict
 from .system import PHASES, DockingSystem
 
-__all__ = ["SERIES", "Event", "Result", "collect", "csv_columns"]
+__all__ = ["DOMAINS", "SERIES", "Event", "Result", "collect", "csv_columns", "energy_columns"]
+
+#: The energy books by domain: stored elements, work in (each with its sign) and dissipated;
+#: a name ending in ``_`` is one element per arm (``<name><tip>``).
+DOMAINS = {
+    "physical": {
+        "stored": ("T_robot", "T_object", "V_contact_"),
+        "work": (("W_actuator_", 1.0),),
+        "dissipated": ("D_contact_",),
+    },
+    "controller": {
+        "stored": ("V_controller_", "T_foundation_", "V_foundation_"),
+        "work": (
+            ("W_reference_", 1.0), ("W_measurement_", -1.0), ("W_drive_", 1.0),
+            ("W_feedback_", -1.0), ("W_law_", 1.0),
+        ),
+        "dissipated": ("D_controller_", "D_foundation_"),
+    },
+}  # fmt: skip
 
 #: The time-major arrays of a :class:`Result` besides its :attr:`~Result.series`, as
 #: ``trajectory.npz`` stores them.
@@ -106,6 +142,14 @@ class Result:
     """(N, 3) the object's own p_x, p_y, L_z."""
     series: Mapping[str, np.ndarray] = field(default_factory=dict)
     """Every per-arm output of every part, ``"<part>.<output>"`` -> (N, n_arms)."""
+    energy: Mapping[str, np.ndarray] = field(default_factory=dict)
+    """The energy books (:data:`DOMAINS`), J, (N,) each: every element's stored energy, its
+    dissipated energy and each port's work since t = 0, by ``energy_columns`` name."""
+    power: Mapping[str, np.ndarray] = field(default_factory=dict)
+    """The powers (W, (N,) each), each book's rate: through each arm's ports
+    ``P_actuator_<tip>`` (into the robot), ``P_contact_<tip>`` (into the contact),
+    ``P_reference_<tip>``, ``P_measurement_<tip>``, ``P_drive_<tip>`` (into the foundation),
+    ``P_feedback_<tip>``, ``P_law_<tip>``; dissipated ``P_dissipated_<element>_<tip>``."""
     faces: tuple[Face, ...]
     """The face each arm presses, in the object's frame."""
     F_lim: float
@@ -143,6 +187,32 @@ class Result:
             "angular_abs": float(d[:, 2].max()),
             "linear_rel": lin / p_scale,
             "angular_rel": float(d[:, 2].max()) / l_scale,
+        }
+
+    def energy_residual(self) -> dict[str, float]:
+        """Each domain's largest ``|stored - stored(0) - work + dissipated|`` over the run,
+        relative to the largest of ``|stored - stored(0)|``, ``|work|`` and ``dissipated``."""
+        out = {}
+        for domain in DOMAINS:
+            stored, work, dissipated = (self.energy[f"{domain}_{k}"] for k in BOOK_TOTALS)
+            scale = max(
+                float(np.abs(stored - stored[0]).max()),
+                float(np.abs(work).max()),
+                float(np.abs(dissipated).max()),
+                1e-300,
+            )
+            out[domain] = float(np.abs(self.energy[f"residual_{domain}"]).max()) / scale
+        return out
+
+    def energy_summary(self) -> dict[str, float]:
+        """Energy dissipated over the run by domain (J) and the actuators' peak power (W)."""
+        peak = max(
+            float(np.abs(v).max()) for k, v in self.power.items() if k.startswith("P_actuator_")
+        )
+        return {
+            "dissipated_physical_J": float(self.energy["physical_dissipated"][-1]),
+            "dissipated_controller_J": float(self.energy["controller_dissipated"][-1]),
+            "peak_actuator_power_W": peak,
         }
 
     def first_time_at_F_lim(self) -> dict[str, float | None]:
@@ -194,6 +264,8 @@ class Result:
             "base_rotation_end_rad": turn,
             "base_rotation_end_deg": math.degrees(turn),
             "momentum_drift": self.momentum_drift() if self.t.size else None,
+            "energy_residual": self.energy_residual() if self.t.size else None,
+            "energy": self.energy_summary() if self.t.size else None,
             "grasp_lost": "grasp_lost" in kinds,
             "crushed": "crush" in kinds,
             "events": [{"t": e.t, "kind": e.kind, "arm": e.arm} for e in self.events],
@@ -203,7 +275,7 @@ class Result:
         }
 
     def save(self, directory: str | Path) -> dict[str, Path]:
-        """Write ``trajectory.csv``, ``trajectory.npz`` and ``summary.json`` atomically.
+        """Write ``trajectory.csv``, ``energy.csv``, ``trajectory.npz`` and ``summary.json`` atomically.
 
         Returns the paths written, by name.
         """
@@ -218,15 +290,25 @@ class Result:
             writer.writerow([v[i] if v.dtype.kind == "U" else repr(float(v[i])) for v in values])
         paths = {
             "csv": directory / "trajectory.csv",
+            "energy": directory / "energy.csv",
             "npz": directory / "trajectory.npz",
             "summary": directory / "summary.json",
         }
         atomic_write_text(paths["csv"], buf.getvalue())
+        names = energy_columns(self.tips)
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(["t", *names])
+        values = [self.t, *(self.energy[name] for name in names)]
+        for i in range(self.t.size):
+            writer.writerow([repr(float(v[i])) for v in values])
+        atomic_write_text(paths["energy"], buf.getvalue())
         npz = io.BytesIO()
         arrays = {name: getattr(self, name) for name in SERIES}
         np.savez_compressed(
-            npz, columns=np.array([name for name, _ in columns]), **arrays, **self.series
-        )
+            npz, columns=np.array([name for name, _ in columns]), **arrays, **self.series,
+            **self.energy, **self.power,
+        )  # fmt: skip
         atomic_write_bytes(paths["npz"], npz.getvalue())
         summary = self.summary()
         summary["scenario_values"] = scenario_to_dict(self.scenario)
@@ -269,6 +351,63 @@ def csv_columns(labels: tuple[str, ...]) -> list[tuple[str, Callable[[Result], n
     return columns
 
 
+#: The totals each domain's books add up to, as ``<domain>_<total>`` series.
+BOOK_TOTALS = ("stored", "work", "dissipated")
+
+
+def energy_columns(tips: tuple[str, ...]) -> list[str]:
+    """The columns of ``energy.csv`` after ``t`` (J): the physical totals over the arms first,
+    ``T_robot, T_object, V_contact, D_contact, W_actuator``, then one column per element and
+    arm (named ``<element>_<tip>``), then each domain's residual."""
+    per_arm = ("V_contact", "D_contact", "W_actuator", *ARM_STORED, *ARM_BOOKS[1:])
+    return [
+        "T_robot", "T_object", "V_contact", "D_contact", "W_actuator",
+        *(f"{name}_{tip}" for tip in tips for name in per_arm),
+        *(f"residual_{domain}" for domain in DOMAINS),
+    ]  # fmt: skip
+
+
+def _books(system: DockingSystem, X, dX, outputs, kinetic, twist):
+    """The energy and power series (module docstring) from the samples."""
+    tips, energy, power = system.robot.tips, {}, {}
+    energy["T_robot"], energy["T_object"] = (
+        kinetic,
+        object_kinetic_energy(system.scenario.object, twist),
+    )
+    for part in system.parts:
+        if part.arm is None:
+            continue
+        tip = tips[part.arm]
+        if part.kind == "contact":
+            out = part.outputs.start
+            names = part.output_names
+            energy[f"V_contact_{tip}"] = outputs[:, out + names.index("potential")]
+            energy[f"D_contact_{tip}"] = X[:, part.states.start + part.state_names.index("D")]
+            power[f"P_contact_{tip}"] = outputs[:, out + names.index("power")]
+            power[f"P_dissipated_contact_{tip}"] = outputs[:, out + names.index("dissipation")]
+        elif part.kind == "controller":
+            for j, name in enumerate(part.output_names):
+                energy[f"{name}_{tip}"] = outputs[:, part.outputs.start + j]
+            for name in ARM_BOOKS:
+                i = part.states.start + part.state_names.index(name)
+                rate = name.replace("W_", "P_", 1).replace("D_", "P_dissipated_", 1)
+                energy[f"{name}_{tip}"], power[f"{rate}_{tip}"] = X[:, i], dX[:, i]
+    for total in ("V_contact", "D_contact", "W_actuator"):
+        energy[total] = sum(energy[f"{total}_{tip}"] for tip in tips)
+
+    def each(name):
+        return [energy[f"{name}{tip}"] for tip in tips] if name.endswith("_") else [energy[name]]
+
+    for domain, book in DOMAINS.items():
+        stored = sum(e for name in book["stored"] for e in each(name))
+        work = sum(sign * e for name, sign in book["work"] for e in each(name))
+        dissipated = sum(e for name in book["dissipated"] for e in each(name))
+        energy[f"{domain}_stored"], energy[f"{domain}_work"] = stored, work
+        energy[f"{domain}_dissipated"] = dissipated
+        energy[f"residual_{domain}"] = stored - stored[:1] - work + dissipated
+    return {k: _frozen(v) for k, v in energy.items()}, {k: _frozen(v) for k, v in power.items()}
+
+
 def _json_default(obj):
     if isinstance(obj, np.floating | np.integer):
         return obj.item()
@@ -291,8 +430,8 @@ def collect(
 ) -> Result:
     """The :class:`Result` of the samples ``X`` (N, n_state) at times ``t`` in ``modes`` (one per sample)."""
     sc, robot, n = system.scenario, system.robot, t.size
-    samples = [system.observe(float(t[i]), X[i], modes[i]) for i in range(n)]
-    outputs = np.array([s["outputs"] for s in samples]).reshape(n, system.n_outputs)
+    samples = system.samples(t, X, modes)
+    outputs, dX = samples["outputs"], samples["dx"]
     series = {}
     for part in system.parts:
         if part.arm is None:
@@ -309,8 +448,8 @@ def collect(
     q = system.loop.configuration(qm)
     pose, twist = X[:, obj.start : obj.start + 3], X[:, obj.start + 3 : obj.start + 6]
     mom_obj = object_momentum(sc.object, pose, twist)
-    mom_robot = np.array([s["momentum"] for s in samples]).reshape(n, 3)
-    tip = np.array([s["tip"] for s in samples]).reshape(n, system.n_arms, 2)
+    mom_robot, tip = samples["momentum"], samples["tip"]
+    energy, power = _books(system, X, dX, outputs, samples["kinetic"], twist)
     phase = np.array([PHASES[int(m[0])] for m in modes], dtype="<U5")
     return Result(
         scenario=sc,
@@ -332,6 +471,8 @@ def collect(
         momentum=_frozen(mom_robot + mom_obj),
         momentum_object=_frozen(mom_obj),
         series=series,
+        energy=energy,
+        power=power,
         faces=system.faces,
         F_lim=sc.force_limit.F_lim,
         events=events,

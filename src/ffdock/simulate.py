@@ -127,10 +127,11 @@ def _switch(system, sol, guards, mode, x_new, switched_at, engaged, events) -> n
     guard is past zero there to round-off (it crosses with the event that stopped the
     piece, e.g. both arms reaching F_lim together: the solver reports events only up to
     the first terminal one). A mode switched at that instant already does not switch back.
+    The jumps of stored energy the switches make are booked in ``x_new``.
     """
     t_new, names = float(sol.t[-1]), system.robot.tips
     values = system.guard_values(t_new, x_new, mode)
-    mode = mode.copy()
+    before, x_before, mode = mode, x_new.copy(), mode.copy()
     for i, g in enumerate(system.guard_list):
         if g.mode is None or switched_at.get(g.mode) == t_new:
             continue
@@ -149,6 +150,8 @@ def _switch(system, sol, guards, mode, x_new, switched_at, engaged, events) -> n
             x_new[list(g.reset)] = 0.0
         kind = g.on if on else (g.off_engaged or g.off if engaged[g.arm] else g.off)
         events.append(Event(t_new, kind, names[g.arm]))
+    if not np.array_equal(mode, before):
+        system.book_jumps(t_new, x_before, before, x_new, mode, "switch")
     return mode
 
 
@@ -222,10 +225,14 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
     # pieces completed before it.
     try:
         for phase, t_stop in enumerate((tr.t0, tr.t_end)):
-            mode = mode.copy()
+            before, mode = mode, mode.copy()
             mode[0] = phase
             if phase:
                 events.append(Event(t, f"phase_{PHASES[phase]}", ""))
+                try:
+                    system.book_jumps(t, x.copy(), before, x, mode, "phase")
+                except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
+                    fail(t, f"the right-hand side could not be evaluated ({exc})")
             while t < t_stop:
                 if n_pieces >= sv.max_events:
                     fail(t, f"more than {sv.max_events} solver events (modes chattering)")
@@ -267,7 +274,12 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
                             f"reached only t = {t_new:.6g} s (the gains make the system too "
                             f'stiff for {sv.method}; try solver.method = "Radau" or softer gains)',
                         )
-                    mode = _switch(system, sol, guards, mode, x_new, switched_at, engaged, events)
+                    try:  # the switches' jumps of stored energy need the new mode's rhs
+                        mode = _switch(
+                            system, sol, guards, mode, x_new, switched_at, engaged, events
+                        )
+                    except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
+                        fail(t_new, f"the right-hand side could not be evaluated ({exc})")
                 t, x = t_new, x_new
                 if progress is not None:
                     progress(t)

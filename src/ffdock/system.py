@@ -41,7 +41,7 @@ from ._ext import load
 from .errors import InputError
 from .grasp import CONTACT_OUTPUTS, Face
 from .hybrid import SWITCH_HYSTERESIS
-from .impedance import ClosedLoop
+from .impedance import ARM_BOOKS, ARM_STORED, ClosedLoop
 from .scenario import Scenario
 
 _system = load("_system")
@@ -177,13 +177,19 @@ class DockingSystem:
             "robot", None, robot, states=_robot_states(robot, "q") + _robot_states(robot, "v")
         )
         for k in range(n):  # each arm's parts in the order its signals flow
-            layout.add("contact", k, cp, modes=cp.MODES, guards=cp.GUARDS, outputs=CONTACT_OUTPUTS)
+            layout.add(
+                "contact", k, cp, states=cp.STATES, modes=cp.MODES, guards=cp.GUARDS,
+                outputs=CONTACT_OUTPUTS,
+            )  # fmt: skip
             layout.add("sensor", k, sn, states=sn.STATES, outputs=("force",))
             layout.add(
                 "force_limit", k, fl, states=fl.STATES, modes=fl.MODES, guards=fl.GUARDS,
                 outputs=fl.OUTPUTS,
             )  # fmt: skip
-            layout.add("controller", k, sc.controller, states=_controller_states(nf, d))
+            layout.add(
+                "controller", k, sc.controller, states=(*_controller_states(nf, d), *ARM_BOOKS),
+                outputs=ARM_STORED,
+            )  # fmt: skip
         layout.add("object", None, sc.object, states=OBJECT_STATES)
         self.parts = tuple(layout.parts)
         self.size, self.n_modes = layout.size["states"], layout.size["modes"]
@@ -208,6 +214,7 @@ class DockingSystem:
             size=self.size,
             obj=self.part("object").states.start,
             n_mode=self.n_modes,
+            contact_state=[p.states.start for p in contacts],
             sensor_state=[p.states.start for p in sensors],
             limit_state=[p.states.start for p in limits],
             contact_mode=[p.modes.start for p in contacts],
@@ -218,6 +225,7 @@ class DockingSystem:
             contact_output=[p.outputs.start for p in contacts],
             sensor_output=[p.outputs.start for p in sensors],
             limit_output=[p.outputs.start for p in limits],
+            controller_output=[p.outputs.start for p in self.parts_of("controller")],
             n_output=self.n_outputs,
         )
         self._pass = self.loop.pinocchio
@@ -307,6 +315,72 @@ class DockingSystem:
         self._recent_next = (i + 1) % _CACHE_SIZE
         return dx
 
+    def sample(self, t: float, x: np.ndarray, mode: np.ndarray) -> dict[str, np.ndarray]:
+        """Everything the parts show at ``(t, x)`` in ``mode``: :meth:`samples` at one instant."""
+        out = self.samples(np.array([t]), np.asarray(x, dtype=float)[None], [mode])
+        return {key: value[0] for key, value in out.items()}
+
+    def samples(
+        self, t: np.ndarray, X: np.ndarray, modes: list[np.ndarray]
+    ) -> dict[str, np.ndarray]:
+        """Everything the parts show at the states ``X`` (N, size), times ``t`` (N,), ``modes``.
+
+        One evaluation of :meth:`rhs` per sample, not counted in ``nfev``; its Pinocchio
+        pass (``computeAllTerms``) also leaves the robot's centroidal momentum and kinetic
+        energy, which this reads.
+
+        Returns
+        -------
+        dict
+            Time-major arrays: ``dx`` (N, size) the state's derivatives, whose entries of
+            the energy books are their powers (W); ``tip`` and ``tip_vel`` (N, n_arms, 2);
+            ``momentum`` (N, 3) the robot's ``(p_x, p_y, L_z)`` about the world origin;
+            ``kinetic`` (N,) its kinetic energy ``v^T M v / 2`` (J); ``guards`` and
+            ``outputs``.
+        """
+        n, kernel, q, data = len(t), self.kernel, self._q, self._pass.data
+        dynamics, v = self._pass.dynamics, self._v
+        out = {
+            "dx": np.empty((n, self.size)),
+            "tip": np.empty((n, self.n_arms, 2)),
+            "tip_vel": np.empty((n, self.n_arms, 2)),
+            "momentum": np.empty((n, 3)),
+            "kinetic": np.empty(n),
+            "guards": np.empty((n, self.n_guards)),
+            "outputs": np.empty((n, self.n_outputs)),
+        }
+        for i in range(n):
+            x = X[i]
+            kernel.configuration(x, q)
+            out["dx"][i] = kernel.rhs(float(t[i]), x, modes[i], dynamics(q, x[v]))
+            out["tip"][i], out["tip_vel"][i] = kernel.tips()
+            p, L = dy.momentum_from_data(data)
+            out["momentum"][i] = p[0], p[1], L[2]
+            out["kinetic"][i] = data.kinetic_energy
+            out["guards"][i], out["outputs"][i] = kernel.guards, kernel.outputs
+        return out
+
+    def book_jumps(
+        self,
+        t: float,
+        x_before: np.ndarray,
+        before: np.ndarray,
+        x_after: np.ndarray,
+        after: np.ndarray,
+        cause: str,
+    ) -> None:
+        """Book in ``x_after`` the jumps of stored energy from ``(x_before, before)`` to
+        ``(x_after, after)`` at ``t``: a mode switch with its resets (``cause="switch"``) or
+        the manoeuvre's next phase (``"phase"``). Each part's ``JUMPS[cause]`` say which of
+        its states takes each jump, with which sign, so that the energy books stay closed."""
+        old = self.sample(t, x_before, before)["outputs"]
+        new = self.sample(t, x_after, after)["outputs"]
+        for part in self.parts:
+            for output, state, sign in getattr(part.params, "JUMPS", {}).get(cause, ()):
+                i = part.outputs.start + part.output_names.index(output)
+                j = part.states.start + part.state_names.index(state)
+                x_after[j] += sign * (new[i] - old[i])
+
     def guard_values(self, t: float, x: np.ndarray, mode: np.ndarray) -> np.ndarray:
         """The parts' guard values at ``(t, x)`` in ``mode``, for the solver's events.
 
@@ -325,7 +399,8 @@ class DockingSystem:
         """What the parts show at ``(t, x)`` in ``mode``, without the closed loop's solve.
 
         One Pinocchio pass for the forward kinematics, the centre of mass and the
-        momentum, then the compiled contacts and force-limit laws.
+        momentum, then the compiled contacts, sensors and force-limit laws: their guards
+        and outputs (not the controllers' stored energies, which :meth:`sample` gives).
 
         Returns
         -------
