@@ -140,7 +140,7 @@ class Robot:
         return self.model.createData()
 
     def tip_index(self, tip: str | int) -> int:
-        """Index into :attr:`tips` of a tip given by name or index."""
+        """Index into ``tips`` of a tip given by name or index."""
         if isinstance(tip, int | np.integer) and 0 <= tip < len(self.tips):
             return int(tip)
         if tip in self.tips:

@@ -72,7 +72,7 @@ class SimulationError(FfdockError, RuntimeError):
     reason : str
         Why, in words.
     partial : object or None
-        What had been computed up to ``t`` (a :class:`ffdock.simulate.Result`
+        What had been computed up to ``t`` (a :class:`ffdock.result.Result`
         when raised by :func:`ffdock.simulate.simulate`).
     """
 

@@ -203,7 +203,7 @@ class Contact(NamedTuple):
 
     @property
     def friction_ratio(self) -> float:
-        """|F_t| / F: the friction coefficient a friction grasp would need (nan without force)."""
+        """``|F_t| / F``: the friction coefficient a friction grasp would need (nan without force)."""
         return abs(self.tangential) / self.normal if self.normal > 0 else math.nan
 
 

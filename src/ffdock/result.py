@@ -6,7 +6,7 @@ per sample, one Pinocchio pass for the tips and the robot's momentum and the
 compiled parts' outputs (:meth:`ffdock.system.DockingSystem.observe`), so every
 series is the parts' own law at that sample. Arrays are time-major and read-only.
 
-What is derived from the parts (:data:`ffdock.system.DockingSystem.parts`):
+What is derived from the parts (the ``parts`` of :class:`ffdock.system.DockingSystem`):
 :attr:`Result.series` holds every per-arm output of every part as
 ``"<part>.<output>"`` (e.g. ``"contact.normal"``, ``"force_limit.gamma"``),
 ``(N, n_arms)``; the columns of ``trajectory.csv`` (:func:`csv_columns`) and the
@@ -81,7 +81,7 @@ class Result:
     phase: np.ndarray
     """(N,) the manoeuvre's phase, ``"grasp"`` or ``"dock"``."""
     state: np.ndarray
-    """(N, n_state) full state, laid out as :attr:`ffdock.system.DockingSystem.parts`."""
+    """(N, n_state) full state, laid out as the ``parts`` of :class:`~ffdock.system.DockingSystem`."""
     q: np.ndarray
     """(N, nq) Pinocchio configurations of the robot."""
     base: np.ndarray
@@ -124,7 +124,7 @@ class Result:
 
     @property
     def friction_ratio(self) -> np.ndarray:
-        """(N, n_arms) |F_t| / F, the friction coefficient a friction grasp would need (nan without force)."""
+        """(N, n_arms) ``|F_t| / F``, the friction coefficient a friction grasp would need (nan without force)."""
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(self.force > 0, np.abs(self.tangential) / self.force, np.nan)
 

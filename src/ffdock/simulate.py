@@ -185,7 +185,7 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
     SimulationError
         The solver failed, the step size collapsed (``solver.max_nfev``), the
         state diverged, or the modes chattered. Its ``partial`` attribute is the
-        :class:`Result` computed up to ``t`` (``status == "failed"``).
+        :class:`~ffdock.result.Result` computed up to ``t`` (``status == "failed"``).
     SimulationInterrupted
         Ctrl-C (KeyboardInterrupt) during the integration; ``partial`` holds the
         pieces completed before it.

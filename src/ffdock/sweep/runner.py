@@ -65,7 +65,7 @@ def run_one(source: str | dict, overrides: Mapping[str, object]) -> dict:
     -------
     dict
         ``status`` (``"ok"``, ``"failed"`` or ``"error"``), ``reason``,
-        ``t_fail`` and the per-run figures of :func:`~ffdock.sweep.table.columns` that do not depend
+        ``t_fail`` and the per-run figures of :func:`~ffdock.sweep.columns` that do not depend
         on the band.
     """
     start = time.perf_counter()
