@@ -1,8 +1,15 @@
-"""Bode plot of the one-DOF space robot's admittance: the simulator against Eq 1.
+"""
+The admittance of the one-DOF space robot against Eq 1
+======================================================
 
-The simulated curve is the frequency response of the linearised closed loop
-(:func:`ffdock.impedance.admittance`, tip force to tip velocity); the reference
-is the paper's Eq 1 with the same parameters. Run from the repository root:
+The one-DOF model of the paper's Fig 1: a vehicle ``M_v`` carrying a link ``M_p`` on a
+prismatic joint, the impedance controller ``C(s)`` and the virtual foundation ``F(s)`` in the
+controller domain. The lines are the simulator's admittance from tip force to tip velocity,
+the frequency response of its closed loop linearised about rest
+(:func:`ffdock.impedance.admittance`); the circles are the paper's Eq 1 with the same
+parameters, typed in below (``eq1``). gamma = 1 rejects the foundation (rigid
+tracking), gamma < 1 lets it soften the tip; alpha = 1 is the full base-velocity feedback
+of Eq 2. Run from the repository root::
 
     python examples/admittance_bode.py --out results/admittance_bode.png --csv results/bode.csv
 """
@@ -48,7 +55,7 @@ def _atomic(path: Path, write) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description="The admittance against Eq 1.")
     parser.add_argument("--out", type=Path, default=Path("results/admittance_bode.png"))
     parser.add_argument("--csv", type=Path, help=f"also write {HEADER} (simulated)")
     args = parser.parse_args(argv)
@@ -92,4 +99,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    main()

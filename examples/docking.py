@@ -1,9 +1,15 @@
-"""The paper's grasp and docking run through the Python API (what `ffdock dock` does).
+"""
+The paper's grasp and docking run
+=================================
 
-python examples/docking.py [--out DIR] [--mass KG]
+What ``ffdock dock`` does, through the Python API: the ``paper`` scenario (Tables I and II,
+A = 0.21 m/s, R = 0.10 m/s) simulated, its data and summary written, the paper's Figs 8-15
+and the diagnostics drawn, and the offline 3-D replay written (with the ``viz`` extra).
+As a script: ``python examples/docking.py [--out DIR] [--mass KG]``.
 """
 
 import argparse
+import importlib.util
 
 from ffdock.plots import plot_all
 from ffdock.scenario import load_scenario
@@ -11,22 +17,22 @@ from ffdock.simulate import simulate
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description="The paper's grasp and docking run.")
     parser.add_argument("--out", default="results/example", help="output directory")
-    parser.add_argument(
-        "--mass", type=float, default=None, help="object mass, kg (unknown to the controller)"
-    )
+    parser.add_argument("--mass", type=float, help="object mass, kg (unknown to the controller)")
     args = parser.parse_args(argv)
     overrides = {} if args.mass is None else {"object.mass": args.mass}
-    scenario = load_scenario("paper", overrides)  # Tables I and II, A = 0.21 m/s, R = 0.10 m/s
-    result = simulate(scenario)
+    result = simulate(load_scenario("paper", overrides))
     result.save(args.out)  # trajectory.csv, trajectory.npz, summary.json
     plot_all(result, args.out)  # Figs 8-15 and diagnostics
-    band = result.summary()["docking_force"]
-    for tip, f in band.items():
+    if importlib.util.find_spec("meshcat"):  # the viz extra: the replay, one HTML file
+        from ffdock.viz import write_html
+
+        write_html(result, f"{args.out}/replay.html")
+    for tip, f in result.summary()["docking_force"].items():
         print(f"{tip}: docking force {f['min']:.1f} .. {f['max']:.1f} N")
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    main()
