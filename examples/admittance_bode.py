@@ -98,5 +98,7 @@ def main(argv=None) -> int:
     return 0
 
 
+# %%
+# The Bode plot: the simulated admittance (lines) on Eq 1 (circles), for each gamma and alpha.
 if __name__ == "__main__":
     main()

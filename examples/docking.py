@@ -2,9 +2,8 @@
 The paper's grasp and docking run
 =================================
 
-What ``ffdock dock`` does, through the Python API: the ``paper`` scenario (Tables I and II,
-A = 0.21 m/s, R = 0.10 m/s) simulated, its data and summary written, the paper's Figs 8-15
-and the diagnostics drawn, and the offline 3-D replay written (with the ``viz`` extra).
+What ``ffdock dock`` does, through the Python API: the ``paper`` scenario simulated, its data
+written, Figs 8-15 and the diagnostics drawn, and the 3-D replay (with the ``viz`` extra).
 As a script: ``python examples/docking.py [--out DIR] [--mass KG]``.
 """
 
@@ -34,5 +33,7 @@ def main(argv=None):
     return 0
 
 
+# %%
+# The run: what it prints, its figures (Figs 8-15, the diagnostics) and its 3-D replay.
 if __name__ == "__main__":
     main()

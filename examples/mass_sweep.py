@@ -42,5 +42,7 @@ def main(argv=None):
     return 0
 
 
+# %%
+# The sweep: one row per run, then the docking force band of every run against the mass.
 if __name__ == "__main__":
     main()
