@@ -35,13 +35,6 @@ A run is *in band* when it finished, each arm's normal force first reached
 ``F_lim`` before ``t0``, and both forces stayed within ``band`` (default
 [36, 45] N, the docking issue's) for the whole docking phase. Otherwise
 ``why_not`` says which of these failed, for which arm, and by how much.
-
-The docking band
-----------------
-A run is *in band* when it finished, each arm's normal force first reached
-``F_lim`` before ``t0``, and both forces stayed within ``band`` (default
-[36, 45] N, the docking issue's) for the whole docking phase. Otherwise
-``why_not`` says which of these failed, for which arm, and by how much.
 """
 
 from __future__ import annotations
