@@ -11,6 +11,8 @@ the API pages are read from the docstrings of the installed package, and the gal
 
 from __future__ import annotations
 
+import importlib
+import inspect
 import shutil
 import sys
 from pathlib import Path
@@ -68,6 +70,29 @@ numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = True
 # Only these words in a "name : type" line become links; every other word is plain text.
 numpydoc_xref_ignore = "all"
+#: The public modules, each documented on its page of docs/api/ from its __all__.
+PUBLIC = ("dynamics", "impedance", "grasp", "scenario", "hybrid", "system", "simulate",
+          "result", "sweep", "plots", "viz", "cli", "errors", "io")  # fmt: skip
+
+
+def _class_aliases() -> dict[str, str]:
+    """Every class of every public ``__all__`` by its short name, as the site documents it.
+
+    A class is documented in the public module that defines it, else in the first public
+    module that exports it (``Face``, compiled in ``ffdock._grasp``: ``ffdock.grasp.Face``).
+    """
+    homes = {f"ffdock.{name}" for name in PUBLIC}
+    out: dict[str, str] = {}
+    for name in PUBLIC:
+        module = importlib.import_module(f"ffdock.{name}")
+        for attr in module.__all__:
+            obj = getattr(module, attr)
+            if inspect.isclass(obj):
+                home = obj.__module__ if obj.__module__ in homes else module.__name__
+                out.setdefault(attr, f"{home}.{attr}")
+    return out
+
+
 numpydoc_xref_aliases = {
     "numpy.ndarray": "numpy.ndarray",
     "Path": "pathlib.Path",
@@ -77,28 +102,8 @@ numpydoc_xref_aliases = {
     "Executor": "concurrent.futures.Executor",
     "concurrent.futures.Executor": "concurrent.futures.Executor",
     "Figure": "matplotlib.figure.Figure",
-} | {
-    name: f"ffdock.{module}.{name}"
-    for module, names in {
-        "dynamics": ("Robot", "RobotPass"),
-        "impedance": (
-            "ClosedLoop",
-            "ControllerParams",
-            "FoundationParams",
-            "SensorParams",
-            "AdaptiveGainParams",
-            "ForceLimitParams",
-        ),
-        "grasp": ("Face", "Contact", "ContactParams", "HuntCrossleyParams", "ObjectParams"),
-        "scenario": ("Scenario",),
-        "result": ("Result", "Event"),
-        "system": ("DockingSystem", "Part", "Guard"),
-        "hybrid": ("Switch", "Watch"),
-        "sweep": ("SweepResult",),
-        "errors": ("InputError", "SimulationError", "RenderError"),
-    }.items()
-    for name in names
-}
+    "KeyboardInterrupt": "KeyboardInterrupt",
+} | _class_aliases()
 
 # -- the gallery ----------------------------------------------------------------------------
 sphinx_gallery_conf = {
