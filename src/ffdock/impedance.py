@@ -58,7 +58,7 @@ ARM_BOOKS = (
     "D_foundation",
 )
 #: Each arm's stored energies in the controller domain (J), as its kernel writes them:
-#: M_c |e|^2 / 2 + K_c |z|^2 / 2, and the foundation's kinetic and potential energy.
+#: ``M_c |e|^2 / 2 + K_c |z|^2 / 2``, and the foundation's kinetic and potential energy.
 ARM_STORED = ("V_controller", "T_foundation", "V_foundation")
 
 __all__ = [
@@ -89,7 +89,7 @@ class ControllerParams:
     them as the task-space values below, the same numbers in N/m, N s/m and kg.
     """
 
-    #: Where a jump of its stored energy M_c |e|^2 / 2 goes (output, state, sign), by what
+    #: Where a jump of its stored energy ``M_c |e|^2 / 2`` goes (output, state, sign), by what
     #: made it: e jumps with gamma where a force-limit law switches (where the paper's force
     #: control stops, Y reset), which the law injected; and with the reference velocity at
     #: t0 (Eqs 16-19), which the reference port injected.
