@@ -175,7 +175,10 @@ def test_malformed_toml_and_missing_file(tmp_path):
     with pytest.raises(ffdock.ScenarioError) as info:
         load_scenario(missing)
     assert str(info.value).startswith(f"{missing}: no such file")
-    assert "expected a TOML scenario file or one of ['paper', 'stiff_gripper']" in str(info.value)
+    assert (
+        "expected a TOML scenario file or one of ['paper', 'stiff_gripper', 'stiff_grasp']"
+        in str(info.value)
+    )
     with pytest.raises(ffdock.ScenarioError, match="^papr: no such file"):
         load_scenario("papr")  # a misspelt built-in name
 

@@ -23,6 +23,9 @@ cdef class ForceLimitLaw:
 cdef class PaperForceLimit(ForceLimitLaw):
     cdef readonly double K_ini, K_GP, K_GI, tau_r
 
+cdef class ForceTrackingLimit(ForceLimitLaw):
+    cdef readonly double F_set, R_A, v_max, T_s
+
 cdef class ImpedanceArm:
     cdef readonly int d, nf
     cdef readonly int offset          # where its state block (q_f, q_f_dot, z) starts

@@ -45,7 +45,7 @@ for the whole system by LU). LAPACK is SciPy's (``scipy.linalg.cython_lapack``),
 column-major; Pinocchio's matrices are read through strided memoryviews.
 """
 
-from libc.math cimport cos, sin
+from libc.math cimport cos, sin, tanh
 from scipy.linalg.cython_lapack cimport dgesv, dpotrf, dpotrs
 
 import numpy as np
@@ -165,6 +165,45 @@ cdef class PaperForceLimit(ForceLimitLaw):
         else:
             y_rate[0] = 0.0
         outputs[0] = out.gamma
+
+
+cdef class ForceTrackingLimit(ForceLimitLaw):
+    """A force-tracking law for any gripper stiffness (law ``"force_tracking"``).
+
+    The arm's reference is moved along its grasp normal ``n`` by the force error
+    through a damper, the rate saturated smoothly and ramped in at the start::
+
+        v_corr = c V tanh((F_d - F_s) / (R_A V)),    T_s c_dot = 1 - c,  c(0) = 0,
+
+    ``F_s`` the sensed normal force, ``F_d = F_lim + F_margin`` the set-point, ``R_A``
+    the damping (N s/m) through which the force error moves the reference, ``V`` the
+    largest closing (and opening) speed of the correction and ``c`` its soft start.
+    ``gamma`` is 1: the paper's foundation feedback is off. ``a_corr`` is the rate of
+    ``v_corr`` with the sensed force's rate as the sensor gives it (exact for a lagging
+    sensor; the ideal sensor's, which would need the accelerations, is neglected).
+
+    Its state is ``c``; its mode ``at_limit`` is switched where ``F_s - F_lim`` (its guard)
+    crosses zero, which only marks the events; it changes nothing in the law. Its
+    outputs: ``gamma``, ``v_corr`` (m/s) and ``F_s - F_d`` (N).
+    """
+
+    def __init__(self, *, double F_lim, double F_set, double R_A, double v_max, double T_s):
+        if not (R_A > 0.0 and v_max > 0.0 and T_s > 0.0):
+            raise ValueError("ForceTrackingLimit: R_A, v_max and T_s must be > 0")
+        super().__init__(F_lim=F_lim, n_state=1, n_mode=1, n_guard=1, n_output=3)
+        self.F_set, self.R_A, self.v_max, self.T_s = F_set, R_A, v_max, T_s
+
+    cdef void limit(self, double t, int phase, double force, double force_rate, const double* y,
+                    const int* mode, Limit* out, double* y_rate, double* guards,
+                    double* outputs) noexcept nogil:
+        cdef double c = y[0]
+        cdef double th = tanh((self.F_set - force) / (self.R_A * self.v_max))
+        y_rate[0] = (1.0 - c) / self.T_s
+        guards[0] = force - self.F_lim
+        out.gamma = 1.0
+        out.v_corr = c * self.v_max * th
+        out.a_corr = y_rate[0] * self.v_max * th - c * (1.0 - th * th) * force_rate / self.R_A
+        outputs[0], outputs[1], outputs[2] = 1.0, out.v_corr, force - self.F_set
 
 
 # --------------------------------------------------------------------------- one arm

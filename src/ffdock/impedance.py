@@ -37,7 +37,7 @@ import pinocchio as pin
 
 from . import dynamics as dy
 from ._ext import load
-from .errors import NONNEGATIVE, POSITIVE, InputError, check_fields
+from .errors import NONNEGATIVE, POSITIVE, InputError, check_fields, check_number
 from .hybrid import Switch, Watch
 
 _impedance = load("_impedance")
@@ -48,6 +48,7 @@ __all__ = [
     "ClosedLoop",
     "ControllerParams",
     "ForceLimitParams",
+    "ForceTrackingParams",
     "FoundationParams",
     "SensorParams",
     "admittance",
@@ -229,9 +230,83 @@ class AdaptiveGainParams(ForceLimitParams):
         )
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ForceTrackingParams(ForceLimitParams):
+    """A force-tracking law that holds the gripping force for any gripper stiffness (law ``"force_tracking"``).
+
+    Per arm, the sensed normal force ``F_s`` moves the arm's reference along its grasp
+    normal ``n`` through a damper ``R_A``, a speed limit ``v_max`` and a soft start ``c``::
+
+        v_corr = c v_max tanh((F_d - F_s) / (R_A v_max)),   T_s c_dot = 1 - c,   c(0) = 0,
+
+    with the set-point ``F_d = F_lim + F_margin``; the controller tracks
+    ``v_ref + v_corr n`` with ``gamma = 1`` (the paper's foundation feedback is off).
+    Near the set-point this is ``R_A sigma_dot = -(F_s - F_d)`` for the reference offset
+    ``sigma`` along ``n``: a damper driven by the force error, whose integral is the
+    offset, so the force error vanishes in steady state whatever the gripper's
+    stiffness. The law closes in on the object by itself (``trajectory.A = 0`` in
+    ``scenarios/stiff_grasp.toml``). README "A force limit for stiff grippers" gives the
+    stability argument and the measured limits.
+
+    Its state is ``c`` (dimensionless, 0 at t = 0); its mode ``at_limit`` is switched where
+    ``F_s - F_lim`` crosses zero (events ``force_control_on`` and ``below_F_lim``; the
+    first makes the arm's grasp); it does not change the law. Its outputs are ``gamma``
+    (1), ``v_corr`` (m/s, positive closing) and ``force_error`` ``F_s - F_d`` (N).
+    """
+
+    law: ClassVar[str] = "force_tracking"
+    STATES: ClassVar[tuple[str, ...]] = ("c",)
+    MODES: ClassVar[tuple[str, ...]] = ("at_limit",)
+    GUARDS: ClassVar[tuple[str, ...]] = ("F_s_minus_F_lim",)
+    OUTPUTS: ClassVar[tuple[str, ...]] = ("gamma", "v_corr", "force_error")
+    SWITCHES: ClassVar[tuple[Switch, ...]] = (
+        Switch(guard=0, mode=0, on="force_control_on", off="below_F_lim", engages=True),
+    )
+
+    F_margin: float = 1.0
+    """Set-point above the limit ``Delta F = F_d - F_lim``, N, in [0, F_lim]: the law holds
+    ``F_d = F_lim + F_margin``, so that the force crosses F_lim (it approaches ``F_d`` from
+    below without overshoot) and stays in the band above it."""
+    R_A: float = 15.0
+    """Force-error damper R_A, N s/m (> 0): the reference moves at ``(F_d - F_s) / R_A``
+    near the set-point. The force loop's gain ``mu R_c / R_A`` (13 with Table II) absorbs a
+    reference-velocity step (t0) and sets the force's rate, ``K_eff / (R_A + mu R_c K_eff /
+    (mu K_c))`` per second for the series stiffness ``K_eff`` of gripper and controller."""
+    v_max: float = 0.5
+    """Largest speed V of the correction, m/s, in (0, 10]: how fast the law closes in on
+    the object from zero force (a soft gripper must be compressed by F_d / K_g)."""
+    T_s: float = 0.1
+    """Soft-start time constant T_s of the speed limit, s, in (0, 10]: the speed limit
+    grows as ``v_max (1 - exp(-t / T_s))``, so that a stiff gripper is not struck."""
+
+    def __post_init__(self):
+        check_number(f"{type(self).__name__}.F_lim", self.F_lim, **POSITIVE)
+        check_fields(
+            self,
+            {
+                "F_lim": POSITIVE,
+                "F_margin": {"low": 0.0, "high": self.F_lim},
+                "R_A": POSITIVE,
+                "v_max": {"low": 0.0, "low_open": True, "high": 10.0},
+                "T_s": {"low": 0.0, "low_open": True, "high": 10.0},
+            },
+        )
+
+    @property
+    def F_d(self) -> float:
+        """The force set-point F_d = F_lim + F_margin, N."""
+        return self.F_lim + self.F_margin
+
+    def kernel(self) -> _impedance.ForceTrackingLimit:
+        """The compiled law that the simulator's right-hand side runs."""
+        return _impedance.ForceTrackingLimit(
+            F_lim=self.F_lim, F_set=self.F_d, R_A=self.R_A, v_max=self.v_max, T_s=self.T_s
+        )
+
+
 #: The force-limit laws a scenario can choose (``[force_limit] law = ...``), by name.
 FORCE_LIMIT_LAWS: dict[str, type[ForceLimitParams]] = {
-    cls.law: cls for cls in (AdaptiveGainParams,)
+    cls.law: cls for cls in (AdaptiveGainParams, ForceTrackingParams)
 }
 
 

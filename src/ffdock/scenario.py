@@ -70,7 +70,7 @@ __all__ = [
 ]
 
 #: Scenarios shipped with ffdock, by name.
-BUILTIN = ("paper", "stiff_gripper")
+BUILTIN = ("paper", "stiff_gripper", "stiff_grasp")
 
 
 @cache
