@@ -12,20 +12,28 @@ left half-plane. The paper's law at K_g = 1e4 N/m is put through the same test.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import itertools
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
 import scipy.linalg as sla
+from matplotlib.colors import to_rgba
 from scipy.integrate import solve_ivp
 
 import ffdock
+from ffdock import cli
 from ffdock.grasp import object_momentum
 from ffdock.impedance import FORCE_LIMIT_LAWS, ForceTrackingParams, linearize
+from ffdock.plots import _MAP_VERDICTS, plot_force_map
 from ffdock.scenario import BUILTIN, load_scenario
 from ffdock.simulate import simulate
+from ffdock.sweep import SweepResult, columns
 from ffdock.system import DockingSystem
 
 F_LIM = 40.0  # N, Table II
@@ -486,3 +494,87 @@ def test_papers_law_at_1e4_has_an_eigenvalue_on_the_axis_that_is_no_free_motion(
     # linearisation's accuracy, as the free motion's own, test_null_spaces_are_the_free_motion).
     assert np.abs(a["rest"]).min() < 1e-4 * np.sqrt(np.linalg.norm(a["A"], 2))
     assert np.all(a["force"] > 45.0)  # where it rests: far above the band
+
+
+# --------------------------------------------------------------------------- the sweep's map
+
+
+def _row(index, kg, m, *, status="ok", in_band=True, crushed=False, peak=41.0, lo=40.0, hi=42.0):
+    row = {"index": index, "contact.K_g": kg, "object.mass": m, "status": status,
+           "in_band": in_band, "crushed": crushed}  # fmt: skip
+    for arm in ("R", "L"):
+        row.update({f"peak_F_{arm}": peak, f"dock_F_min_{arm}": lo, f"dock_F_max_{arm}": hi})
+    return {"sensor.tau": 0.0, **{c: None for c in columns(("R", "L"))}, **row}
+
+
+def synthetic_sweep(vary):
+    result = SweepResult(scenario="made up", vary=vary, overrides={}, band=BAND, labels=("R", "L"))
+    result.rows = [
+        _row(0, 1e2, 1.0),
+        _row(1, 1e2, 100.0, in_band=False, peak=47.5, lo=33.0, hi=47.5),
+        _row(2, 1e5, 1.0, in_band=False, crushed=True, peak=63.7, lo=50.5, hi=63.7),
+        _row(3, 1e5, 100.0, status="failed", in_band=False, peak=None, lo=None, hi=None),
+    ]
+    return result
+
+
+def test_force_map_colours_each_run_by_its_verdict_and_writes_its_peak():
+    result = synthetic_sweep({"contact.K_g": [1e2, 1e5], "object.mass": [1.0, 100.0]})
+    fig = plot_force_map(result, "contact.K_g", "object.mass")
+    (ax,) = fig.axes
+    assert ax.get_xscale() == ax.get_yscale() == "log"
+    assert ax.get_xlabel() == "object.mass (kg)" and ax.get_ylabel() == "contact.K_g (N/m)"
+    cells = {}
+    for patch in ax.patches:  # one polygon per run, at its (mass, K_g) cell
+        (x0, y0), (x1, y1) = patch.get_xy().min(axis=0), patch.get_xy().max(axis=0)
+        cells[(math.sqrt(x0 * x1), math.sqrt(y0 * y1))] = patch.get_facecolor()
+    expected = {(1.0, 1e2): "in band", (100.0, 1e2): "out of band", (1.0, 1e5): "crushed",
+                (100.0, 1e5): "failed"}  # fmt: skip
+    assert len(cells) == 4
+    for (m, kg), verdict in expected.items():
+        (key,) = [k for k in cells if np.allclose(k, (m, kg), rtol=1e-9)]
+        assert cells[key] == pytest.approx(to_rgba(_MAP_VERDICTS[verdict]))
+    texts = sorted(t.get_text() for t in ax.texts)
+    assert texts == ["41.0 N\n40.0..42.0", "47.5 N\n33.0..47.5", "63.7 N\n50.5..63.7", "–"]
+    assert "1 of 4 runs in band [36, 45] N" in ax.get_title()
+    with pytest.raises(ValueError, match="'trajectory.R' is not a varied key"):
+        plot_force_map(result, "contact.K_g", "trajectory.R")
+
+
+@pytest.mark.parametrize("n_keys", [1, 2, 3])
+def test_sweep_writes_the_map_exactly_when_two_keys_vary(tmp_path, n_keys):
+    vary = {"contact.K_g": [1e2, 1e5], "object.mass": [1.0, 100.0], "sensor.tau": [0.0]}
+    result = synthetic_sweep(dict(list(vary.items())[:n_keys]))
+    paths = result.save(tmp_path)
+    maps = sorted(p.name for p in tmp_path.glob("force_map_*.png"))
+    assert maps == (["force_map_contact.K_g_object.mass.png"] if n_keys == 2 else [])
+    assert ("map" in paths) == (n_keys == 2)
+
+
+def test_sweep_map_end_to_end_its_peaks_are_the_runs(grid, tmp_path, monkeypatch):
+    """``ffdock sweep stiff_grasp`` over K_g and mass writes the map; its peak column is each
+    run's largest normal force, as the same run's trajectory.csv has it (same simulation:
+    equal to the CSV's rounding, 1e-9 N)."""
+    src = Path(ffdock.__file__).resolve().parents[1]
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(src), os.environ.get("PYTHONPATH", "")]))
+    out = tmp_path / "map"
+    with contextlib.redirect_stdout(io.StringIO()):
+        code = cli.main(
+            ["sweep", "stiff_grasp", "--vary", "contact.K_g=1e2,1e5", "--vary",
+             "object.mass=1,100", "--jobs", "2", "--out", str(out), "--quiet"]
+        )  # fmt: skip
+    assert code == 0
+    png = (out / "force_map_contact.K_g_object.mass.png").read_bytes()
+    assert png.startswith(b"\x89PNG")
+    rows = read_csv_rows(out / "sweep.csv")
+    assert len(rows) == 4
+    for row in rows:
+        combo = (float(row["contact.K_g"]), float(row["object.mass"]), 0.0)
+        peak = max(float(row["peak_F_R"]), float(row["peak_F_L"]))
+        assert peak == pytest.approx(grid[combo][0]["peak"], abs=1e-9)
+        assert row["in_band"] == "True"
+
+
+def read_csv_rows(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))

@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 from .io import atomic_write_bytes
 from .scenario import value_text
 
-__all__ = ["FIGURES", "figures", "plot_all", "plot_force_band"]
+__all__ = ["FIGURES", "figures", "plot_all", "plot_force_band", "plot_force_map"]
 
 _COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
 
@@ -266,6 +266,11 @@ _UNITS = {
     "force_limit.K_GI": "1/(N s)",
     "force_limit.K_tau": "N/m",
     "force_limit.R_tau": "N s/m",
+    "force_limit.F_margin": "N",
+    "force_limit.R_A": "N s/m",
+    "force_limit.v_max": "m/s",
+    "force_limit.T_s": "s",
+    "sensor.tau": "s",
     "object.mass": "kg",
     "object.inertia": "kg m²",
     "contact.K_g": "N/m",
@@ -384,4 +389,119 @@ def plot_force_band(result, key: str):
     )
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small", loc="best")
+    return fig
+
+
+#: What each cell of a sweep's force map says, and its colour: the run finished in the
+#: band; finished out of it; went above the crush limit; failed or was not run.
+_MAP_VERDICTS = {
+    "in band": "#7fc97f",
+    "out of band": "#fdc086",
+    "crushed": "#e7298a",
+    "failed": "0.55",
+}
+
+
+def _map_axis(values: list) -> tuple[list, np.ndarray, str]:
+    """A map axis: the values in plotting order, the cell edges and the scale.
+
+    Positive numbers spanning at least a factor 20 sit on a ``"log"`` axis, each cell
+    between the geometric means of its neighbours; other numbers on a ``"linear"`` one;
+    anything else (or a single value) as ``"categories"`` at 0, 1, 2, ...
+    """
+    numeric = len(values) > 1 and all(
+        isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        and abs(v) < 1e100 for v in values
+    )  # fmt: skip
+    if not numeric:
+        return list(values), np.arange(len(values) + 1) - 0.5, "categories"
+    order = sorted(values)
+    log = min(order) > 0 and max(order) / min(order) >= 20
+    x = np.log(np.array(order, dtype=float)) if log else np.array(order, dtype=float)
+    inner = 0.5 * (x[1:] + x[:-1])
+    edges = np.concatenate([[2 * x[0] - inner[0]], inner, [2 * x[-1] - inner[-1]]])
+    return order, (np.exp(edges) if log else edges), ("log" if log else "linear")
+
+
+def _verdict(row: dict) -> str:
+    """A sweep row's cell in the force map (:data:`_MAP_VERDICTS`)."""
+    if row.get("crushed"):
+        return "crushed"
+    if row["status"] != "ok":
+        return "failed"
+    return "in band" if row["in_band"] else "out of band"
+
+
+def plot_force_map(result, row_key: str, col_key: str):
+    """A sweep over two keys as a map: a cell per run, coloured by its docking-band verdict.
+
+    ``row_key``'s values run up the vertical axis, ``col_key``'s along the horizontal one
+    (log axes for positive values spanning a factor 20 or more, as K_g and the object's
+    mass do). Each cell is coloured by whether its run stayed in the band (reached F_lim
+    before t0, both forces in the band while docking, no lost grasp, no crush), left it,
+    went above the crush limit, or failed; it shows the run's peak normal force over the
+    whole run (N, both arms) and, below, the docking force's min..max.
+
+    ``result`` is a :class:`ffdock.sweep.SweepResult` varying both keys.
+
+    Returns a matplotlib ``Figure`` (Agg canvas, no pyplot state).
+    """
+    from matplotlib.patches import Patch
+
+    for key in (row_key, col_key):
+        if key not in result.vary:
+            raise ValueError(f"plot_force_map: {key!r} is not a varied key of the sweep")
+    fig = Figure(figsize=(6.4, 5.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    rows, row_edges, row_scale = _map_axis(result.vary[row_key])
+    cols, col_edges, col_scale = _map_axis(result.vary[col_key])
+    row_at = {value_text(v): i for i, v in enumerate(rows)}
+    col_at = {value_text(v): j for j, v in enumerate(cols)}
+    seen = set()
+    for r in result.rows:
+        i, j = row_at[value_text(r[row_key])], col_at[value_text(r[col_key])]
+        verdict = _verdict(r)
+        seen.add(verdict)
+        x0, x1, y0, y1 = col_edges[j], col_edges[j + 1], row_edges[i], row_edges[i + 1]
+        ax.fill([x0, x1, x1, x0], [y0, y0, y1, y1], color=_MAP_VERDICTS[verdict], ec="white",
+                lw=2)  # fmt: skip
+        peaks = [r.get(f"peak_F_{arm}") for arm in result.labels]
+        peaks = [p for p in peaks if p is not None]
+        lows = [r.get(f"dock_F_min_{arm}") for arm in result.labels]
+        highs = [r.get(f"dock_F_max_{arm}") for arm in result.labels]
+        text = f"{max(peaks):.1f} N" if peaks else "–"
+        if None not in lows and None not in highs and lows:
+            text += f"\n{min(lows):.1f}..{max(highs):.1f}"
+        xc = math.sqrt(x0 * x1) if col_scale == "log" else 0.5 * (x0 + x1)
+        yc = math.sqrt(y0 * y1) if row_scale == "log" else 0.5 * (y0 + y1)
+        ax.text(xc, yc, text, ha="center", va="center", fontsize=8.5, linespacing=1.3)
+    for scale, edges, values, set_scale, set_ticks, set_lim in (
+        (col_scale, col_edges, cols, ax.set_xscale, ax.set_xticks, ax.set_xlim),
+        (row_scale, row_edges, rows, ax.set_yscale, ax.set_yticks, ax.set_ylim),
+    ):
+        if scale == "log":
+            set_scale("log")
+        set_lim(edges[0], edges[-1])
+        if scale == "categories":
+            set_ticks(range(len(values)), [value_text(v) for v in values])
+        else:
+            set_ticks(values, [f"{v:g}" for v in values])
+        set_ticks([], minor=True)
+
+    def label(key):
+        unit = _UNITS.get(key.replace("adaptive.", "force_limit.", 1))
+        return f"{key} ({unit})" if unit else key
+
+    counts = result.counts()
+    lo, hi = result.band
+    ax.set(xlabel=label(col_key), ylabel=label(row_key))
+    ax.set_title(
+        f"{result.scenario}: {counts['in_band']} of {counts['runs']} runs in band "
+        f"[{lo:g}, {hi:g}] N\npeak normal force (N); below: docking min..max",
+        fontsize=10,
+    )
+    handles = [Patch(color=c, label=v) for v, c in _MAP_VERDICTS.items() if v in seen]
+    ax.legend(handles=handles, fontsize="small", loc="upper center", ncols=len(handles),
+              bbox_to_anchor=(0.5, -0.12), frameon=False)  # fmt: skip
     return fig

@@ -15,6 +15,7 @@ labelled as the scenario's ``robot.labels``, R and L for the paper's; SI units):
                                     (the earlier of the solver's F_lim event and
                                     the first sample at or above it), s
 ``dock_F_min/max/mean_*``           normal force during the docking phase, N
+``peak_F_*``                        largest normal force of the whole run, N
 ``max_err_grasp/dock_*``            largest tip tracking error per phase, m
 ``base_rotation_deg``               base angle change at the end, degrees
 ``momentum_drift_*_rel``            largest change of total momentum, relative
@@ -73,6 +74,7 @@ def columns(labels: Sequence[str]) -> tuple[str, ...]:
         "status", "reason", "t_fail", "in_band", "why_not",
         *per_arm("first_time_at_F_lim"),
         *(f"dock_F_{stat}_{a}" for a in labels for stat in ("min", "max", "mean")),
+        *per_arm("peak_F"),
         *per_arm("max_err_grasp", "max_err_dock"),
         "base_rotation_deg", "momentum_drift_linear_rel", "momentum_drift_angular_rel",
         "grasp_lost", "t_grasp_lost", "crushed", "t_crush",
@@ -120,6 +122,8 @@ def run_figures(result) -> dict:
         band = s["docking_force"].get(name)
         for stat in ("min", "max", "mean"):
             out[f"dock_F_{stat}_{arm}"] = band[stat] if band else None
+        k = tips.index(name)
+        out[f"peak_F_{arm}"] = float(result.force[:, k].max()) if result.t.size else None
         for phase in ("grasp", "dock"):
             out[f"max_err_{phase}_{arm}"] = s["max_tracking_error"][phase][name]
     lost = [(e.t, e.arm) for e in result.events if e.kind == "grasp_lost"]
@@ -233,7 +237,12 @@ class SweepResult:
         }
 
     def save(self, directory: str | Path, *, plots: bool = True) -> dict[str, Path]:
-        """Write ``sweep.csv``, ``sweep.json`` and (``plots``) ``force_band_<key>.png``, atomically."""
+        """Write ``sweep.csv``, ``sweep.json`` and (``plots``) the figures, atomically.
+
+        The figures: ``force_band_<key>.png`` per varied key and, when exactly two keys vary,
+        ``force_map_<key1>_<key2>.png``, the map of the runs' verdicts and peak forces
+        (:func:`ffdock.plots.plot_force_map`, the first key up, the second across).
+        """
         directory = Path(directory)
         paths = {
             "csv": atomic_write_text(directory / "sweep.csv", self.csv_text()),
@@ -243,15 +252,24 @@ class SweepResult:
             ),
         }
         if plots:
-            from ..plots import plot_force_band
+            from ..plots import plot_force_band, plot_force_map
 
-            for key in self.vary:
-                fig = plot_force_band(self, key)
+            figures = {f"plot {key}": ("force_band_" + _file(key), plot_force_band(self, key))
+                       for key in self.vary}  # fmt: skip
+            if len(self.vary) == 2:
+                rows, cols = self.vary
+                name = f"force_map_{_file(rows)}_{_file(cols)}"
+                figures["map"] = (name, plot_force_map(self, rows, cols))
+            for label, (name, fig) in figures.items():
                 buf = io.BytesIO()
                 fig.savefig(buf, format="png", dpi=120)
-                name = "force_band_" + re.sub(r"[^A-Za-z0-9_.-]", "_", key) + ".png"
-                paths[f"plot {key}"] = atomic_write_bytes(directory / name, buf.getvalue())
+                paths[label] = atomic_write_bytes(directory / f"{name}.png", buf.getvalue())
         return paths
+
+
+def _file(key: str) -> str:
+    """A scenario key as a part of a file name."""
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", key)
 
 
 def _cell(value: object) -> str:
