@@ -432,7 +432,7 @@ def linearised():
 def test_end_of_grasp_is_at_rest_at_the_set_point(linearised, kg):
     """Holding the reference changes little: the grasp has all but settled at F_d = 41 N by
     t0 (0.1 N, a fortieth of the band's margin; measured 0.08 N for the softest gripper, whose
-    force approaches F_d at 3.9 1/s, and below 1e-4 N for the others), and rests there."""
+    force approaches F_d at 3.6 1/s, and 3e-4 N for the others), and rests there."""
     a = linearised[kg]
     np.testing.assert_allclose(a["force_t0"], 41.0, atol=0.1)
     np.testing.assert_allclose(a["force"], 41.0, atol=1e-6)
