@@ -174,6 +174,24 @@ def test_registry_scenario_and_layout():
     )
 
 
+@pytest.mark.parametrize(
+    ("K_g", "dock", "first", "crush"),
+    [(1e3, (37.887, 43.668), 1.8954, None), (1e4, (51.738, 61.132), 0.6905, 2.1282)],
+)
+def test_papers_law_keeps_its_results(K_g, dock, first, crush):
+    """The paper's law is as it was: stiff_gripper's figures (the issue's "1e3: 37.9..43.7 N";
+    "1e4: 51.7..61.1, crush at 2.13 s"), as main computed them before this law (0b95087;
+    the whole state is bit-identical there). 1e-3 N and 1e-4 s: the values' last digit."""
+    result = simulate(load_scenario("stiff_gripper", {"contact.K_g": K_g}))
+    F = result.force[result.phase == "dock"]
+    assert (F.min(), F.max()) == pytest.approx(dock, abs=1e-3)
+    assert max(result.first_time_at_F_lim().values()) == pytest.approx(first, abs=1e-4)
+    crushes = [e.t for e in result.events if e.kind == "crush"]
+    assert (crushes[0] if crushes else None) == (
+        None if crush is None else pytest.approx(crush, abs=1e-4)
+    )
+
+
 # --------------------------------------------------------------------------- the grid
 
 
