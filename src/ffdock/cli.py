@@ -4,7 +4,8 @@
 grasp and docking manoeuvre and writes its data, figures and replay;
 ``ffdock sweep [SCENARIO] --vary KEY=V1,V2,... [--vary ...] [--jobs N] [--out DIR]``
 runs the Cartesian product of the values, one process per run, and writes
-``sweep.csv``, ``sweep.json`` and the docking force band against each key;
+``sweep.csv``, ``sweep.json``, the docking force band against each key and, over exactly
+two keys, their map;
 ``ffdock model [URDF]`` prints a robot's summary.
 
 Exit codes: 0 success, 2 a user error (one line on stderr,
@@ -115,7 +116,9 @@ def _parser() -> argparse.ArgumentParser:
             "Run SCENARIO once for every combination of the --vary values (their Cartesian "
             "product), each run in a worker process. Writes DIR/sweep.csv (one row of summary "
             "figures per run; failed runs with their reason), DIR/sweep.json (set-up, counts, "
-            "the runs not in the docking band and why) and DIR/force_band_<KEY>.png."
+            "the runs not in the docking band and why), DIR/force_band_<KEY>.png and, when "
+            "exactly two keys vary, DIR/force_map_<KEY1>_<KEY2>.png (a cell per run, coloured "
+            "by its band verdict, with its peak force)."
         ),
     )
     sweep.add_argument(
