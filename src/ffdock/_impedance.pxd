@@ -27,6 +27,9 @@ cdef class ForceLimitLaw:
 cdef class PaperForceLimit(ForceLimitLaw):
     cdef readonly double K_ini, K_GP, K_GI, tau_r
 
+cdef class ForceTrackingLimit(ForceLimitLaw):
+    cdef readonly double F_set, R_A, v_max, T_s
+
 cdef enum:
     N_ARM_BOOKS = 8                   # an arm's energy accumulators (ffdock.impedance.ARM_BOOKS)
     N_ARM_STORED = 3                  # its stored energies (ffdock.impedance.ARM_STORED)
