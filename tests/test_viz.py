@@ -454,8 +454,8 @@ def test_replay_renders_the_run_in_chromium(robot, tmp_path, capsys):
 # --------------------------------------------------------------------------- live play
 
 
-def _listeners(port: int) -> list[str]:
-    """Local addresses (hex, as in /proc/net/tcp*) listening on ``port`` (Linux)."""
+def _listening_sockets(port: int) -> list[tuple[str, str]]:
+    """(local address in hex, socket inode) of each socket listening on ``port`` (Linux)."""
     found = []
     for table in ("/proc/net/tcp", "/proc/net/tcp6"):
         if not Path(table).exists():
@@ -464,8 +464,13 @@ def _listeners(port: int) -> list[str]:
             fields = line.split()
             address, hexport = fields[1].rsplit(":", 1)
             if int(hexport, 16) == port and fields[3] == "0A":  # 0A: LISTEN
-                found.append(address)
+                found.append((address, fields[9]))
     return found
+
+
+def _listeners(port: int) -> list[str]:
+    """Local addresses (hex, as in /proc/net/tcp*) listening on ``port`` (Linux)."""
+    return [address for address, _ in _listening_sockets(port)]
 
 
 def _get(url: str) -> bytes:
@@ -534,6 +539,7 @@ def test_dock_viz_serves_on_loopback_until_ctrl_c(tmp_path):
         port = urllib.parse.urlsplit(url).port
         if Path("/proc/net/tcp").exists():
             assert _listeners(port) == ["0100007F"]
+            served = {inode for _, inode in _listening_sockets(port)}
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=60) == 0, proc.stderr.read()
     finally:
@@ -546,4 +552,7 @@ def test_dock_viz_serves_on_loopback_until_ctrl_c(tmp_path):
         rest.append(line)
     assert "replay stopped" in "".join(rest)
     if Path("/proc/net/tcp").exists():
-        assert _listeners(port) == [], "the server outlived ffdock"
+        # That socket is closed (another process may have taken the port since: compare the
+        # socket, not the port).
+        still = served & {inode for _, inode in _listening_sockets(port)}
+        assert not still, "the server outlived ffdock"

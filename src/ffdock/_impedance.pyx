@@ -223,6 +223,16 @@ cdef class ForceTrackingLimit(ForceLimitLaw):
         out.a_corr = y_rate[0] * self.v_max * th - c * (1.0 - th * th) * force_rate / self.R_A
         outputs[0], outputs[1], outputs[2] = 1.0, out.v_corr, force - self.F_set
 
+    cdef void rates(self, double t, int phase, double force, double force_rate, const double* y,
+                    const double* y_rate, const int* mode, double* gamma_dot,
+                    double* v_corr_dot) noexcept nogil:
+        # a_corr above with the sensed force's true rate (the energy books' P_law holds the
+        # difference: for the ideal sensor, what the closed loop neglected).
+        cdef double th = tanh((self.F_set - force) / (self.R_A * self.v_max))
+        gamma_dot[0] = 0.0
+        v_corr_dot[0] = (y_rate[0] * self.v_max * th
+                         - y[0] * (1.0 - th * th) * force_rate / self.R_A)
+
 
 # --------------------------------------------------------------------------- one arm
 

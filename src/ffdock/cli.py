@@ -27,6 +27,7 @@ import threading
 import tomllib
 from pathlib import Path
 
+from ._data import BUILTIN
 from .errors import (
     FfdockError,
     InputError,
@@ -78,7 +79,7 @@ def _parser() -> argparse.ArgumentParser:
         "scenario",
         nargs="?",
         default="paper",
-        help="scenario TOML file, or a shipped one: paper (default), stiff_gripper",
+        help=f"scenario TOML file, or a shipped one: {', '.join(BUILTIN)} (default: paper)",
     )
     dock.add_argument(
         "--out", default="results", type=Path, help="output directory (default: results)"
@@ -125,7 +126,7 @@ def _parser() -> argparse.ArgumentParser:
         "scenario",
         nargs="?",
         default="paper",
-        help="scenario TOML file, or a shipped one: paper (default), stiff_gripper",
+        help=f"scenario TOML file, or a shipped one: {', '.join(BUILTIN)} (default: paper)",
     )
     sweep.add_argument(
         "--vary",

@@ -34,12 +34,12 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import partial
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from ._data import data_path
 from .errors import InputError, ModelError, check_finite_array
 
 __all__ = [
@@ -73,18 +73,6 @@ _EYE3 = np.eye(3)
 
 #: Root joint types ffdock understands, by Pinocchio's short name: task dimension.
 _ROOTS = {"planar": ("JointModelPlanar", 2), "prismatic": ("JointModelPX", 1)}
-
-
-def data_path(kind: str, name: str) -> Path:
-    """Path of a file shipped with ffdock (``kind`` is ``"urdf"`` or ``"scenarios"``).
-
-    Looks inside the installed package first, then in the source tree (for an
-    editable install or a checkout on ``PYTHONPATH``).
-    """
-    packaged = Path(str(resources.files("ffdock"))) / kind / name
-    if packaged.exists():
-        return packaged
-    return Path(__file__).resolve().parents[2] / kind / name
 
 
 @dataclass(frozen=True, eq=False, slots=True)

@@ -83,10 +83,11 @@ class Event(NamedTuple):
     t: float
     """Simulated time, s."""
     kind: str
-    """What the part that logged it names it: ``force_control_on``/``_off`` (the paper's
-    force-limit law: F crosses F_lim), ``contact_on``/``contact_lost``, ``grasp_lost``
-    (contact lost after the arm's grasp was made), ``crush`` (F above the crush limit),
-    ``phase_dock`` (t0)."""
+    """What the part that logged it names it: ``force_control_on`` (the sensed force reaches
+    F_lim; the arm's grasp is made), ``force_control_off`` (the paper's force-limit law stops)
+    or ``below_F_lim`` (the force-tracking law's force falls below F_lim),
+    ``contact_on``/``contact_lost``, ``grasp_lost`` (contact lost after the arm's grasp was
+    made), ``crush`` (F above the crush limit), ``phase_dock`` (t0)."""
     arm: str
     """Tip frame name, or ``""`` for the whole system."""
 

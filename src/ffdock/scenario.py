@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 
-from .dynamics import data_path
+from ._data import BUILTIN, data_path
 from .errors import InputError, ScenarioError, check_number, show
 from .grasp import CONTACT_LAWS, ContactParams, ObjectParams, PadParams
 from .impedance import (
@@ -68,9 +68,6 @@ __all__ = [
     "scenario_to_dict",
     "value_text",
 ]
-
-#: Scenarios shipped with ffdock, by name.
-BUILTIN = ("paper", "stiff_gripper", "stiff_grasp")
 
 
 @cache

@@ -241,7 +241,7 @@ def sweep(
     Parameters
     ----------
     scenario : str, Path or Scenario
-        Base scenario: a TOML file, a built-in name (``paper``, ``stiff_gripper``)
+        Base scenario: a TOML file, a built-in name (:data:`ffdock.scenario.BUILTIN`)
         or a :class:`~ffdock.scenario.Scenario`.
     vary : mapping
         ``{"section.key": [values...]}``; the runs are their Cartesian product, in
