@@ -68,7 +68,7 @@ cdef class LoopKernel:
     cdef double[::1, :] L             # Cholesky factor of M, column-major
     cdef double[::1, :] B             # [-h + J^T f | S], then M^-1 of it, column-major
     cdef double[::1, :] H             # the efforts' system, column-major
-    cdef double[::1] nu, pos, vel, vel_base, Am_v, Am_dv, gammas
+    cdef double[::1] nu, pos, vel, vel_base, Am_v, Am_dv
     cdef readonly object tau          # generalised actuator force of the last solve, (nv,)
     cdef double[::1] _tau
     cdef int[::1] piv

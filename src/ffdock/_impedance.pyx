@@ -185,6 +185,13 @@ cdef class PaperForceLimit(ForceLimitLaw):
         gamma_dot[0] = -(self.K_GP * force_rate + self.K_GI * y_rate[0]) if mode[0] else 0.0
 
 
+cdef inline double correction_rate(double c, double c_dot, double th, double v_max,
+                                   double R_A, double force_rate) noexcept nogil:
+    """``d v_corr / dt`` of ``v_corr = c v_max th``, ``th = tanh((F_d - F_s) / (R_A v_max))``,
+    for the rates ``c_dot`` and ``force_rate`` (of ``F_s``, N/s), m/s^2."""
+    return c_dot * v_max * th - c * (1.0 - th * th) * force_rate / R_A
+
+
 cdef class ForceTrackingLimit(ForceLimitLaw):
     """A force-tracking law for any gripper stiffness (law ``"force_tracking"``).
 
@@ -220,7 +227,7 @@ cdef class ForceTrackingLimit(ForceLimitLaw):
         guards[0] = force - self.F_lim
         out.gamma = 1.0
         out.v_corr = c * self.v_max * th
-        out.a_corr = y_rate[0] * self.v_max * th - c * (1.0 - th * th) * force_rate / self.R_A
+        out.a_corr = correction_rate(c, y_rate[0], th, self.v_max, self.R_A, force_rate)
         outputs[0], outputs[1], outputs[2] = 1.0, out.v_corr, force - self.F_set
 
     cdef void rates(self, double t, int phase, double force, double force_rate, const double* y,
@@ -230,8 +237,7 @@ cdef class ForceTrackingLimit(ForceLimitLaw):
         # difference: for the ideal sensor, what the closed loop neglected).
         cdef double th = tanh((self.F_set - force) / (self.R_A * self.v_max))
         gamma_dot[0] = 0.0
-        v_corr_dot[0] = (y_rate[0] * self.v_max * th
-                         - y[0] * (1.0 - th * th) * force_rate / self.R_A)
+        v_corr_dot[0] = correction_rate(y[0], y_rate[0], th, self.v_max, self.R_A, force_rate)
 
 
 # --------------------------------------------------------------------------- one arm
@@ -420,7 +426,7 @@ cdef class LoopKernel:
         self.L = np.zeros((nv, nv), order="F")
         self.B = np.zeros((nv, 1 + n_u), order="F")
         self.H = np.zeros((n_u, n_u), order="F")
-        self.nu, self.gammas = np.zeros(n_u), np.zeros(self.n_arms)
+        self.nu = np.zeros(n_u)
         self.pos, self.vel, self.vel_base = np.zeros(n_u), np.zeros(n_u), np.zeros(n_u)
         self.Am_v, self.Am_dv = np.zeros(n_u), np.zeros(n_u)
         self.tau = np.zeros(nv)
@@ -482,7 +488,8 @@ cdef class LoopKernel:
         cdef int nv = self.nv, nb = self.nb, d = self.d, n_u = self.n_u, nrhs = 1 + n_u
         cdef int i, j, k, r, c, cc, off, info = 0, one = 1
         cdef char lower = b"L"
-        cdef double s, d_k, phi = x[2] if self.planar else 0.0
+        cdef double s, d_k, n_M_bq, phi = x[2] if self.planar else 0.0
+        cdef double n_M_C[2]
         cdef double[::1, :] L = self.L, B = self.B, H = self.H
         cdef double[::1] nu = self.nu
         cdef ImpedanceArm arm
@@ -513,13 +520,18 @@ cdef class LoopKernel:
             i = d * k
             arm.prepare(&x[0], &self.pos[i], &self.vel[i], &self.vel_base[i], &self.Am_v[i],
                         &self.Am_dv[i], base, phi, &v_ref[i], &a_ref[i], gammas[k])
+            # n^T J_f M_F^-1 of b_q and of C_k = (beta / mu) J_f^T, shared by the arm's rows
+            n_M_bq = 0.0
+            for j in range(arm.nf):
+                n_M_bq += arm.nJf[j] / arm.MF[j] * arm.b_q[j]
+            for cc in range(d):
+                n_M_C[cc] = 0.0
+                for j in range(arm.nf):
+                    n_M_C[cc] += arm.nJf[j] / arm.MF[j] * (arm.beta / arm.mu) * arm.Jf[cc][j]
             for r in range(d):
                 i = d * k + r
                 d_k = arm.M_c * (1.0 - gammas[k]) * arm.n[r]   # D_k's row factor
-                s = 0.0
-                for j in range(arm.nf):
-                    s += arm.nJf[j] / arm.MF[j] * arm.b_q[j]
-                nu[i] = d_k * s - arm.b_u[r]
+                nu[i] = d_k * n_M_bq - arm.b_u[r]
                 for c in range(1 + n_u):
                     s = 0.0
                     for j in range(nv):
@@ -528,11 +540,8 @@ cdef class LoopKernel:
                         nu[i] += s       # E a_0
                     else:
                         H[i, c - 1] = s
-                for cc in range(d):  # C_k = (beta / mu) J_f^T
-                    s = 0.0
-                    for j in range(arm.nf):
-                        s += arm.nJf[j] / arm.MF[j] * (arm.beta / arm.mu) * arm.Jf[cc][j]
-                    H[i, d * k + cc] += d_k * s
+                for cc in range(d):
+                    H[i, d * k + cc] += d_k * n_M_C[cc]
                 H[i, i] += 1.0 / arm.mu
         dgesv(&n_u, &one, &H[0, 0], &n_u, &self.piv[0], &nu[0], &n_u, &info)
         if info != 0:

@@ -27,6 +27,7 @@ terms the closed loop holds: from the tips' and the object's accelerations the
 compression's, the contact force's, the sensed force's and the law's.
 """
 
+from cpython.mem cimport PyMem_Free, PyMem_Malloc
 from libc.math cimport cos, sin, isfinite
 
 import numpy as np
@@ -123,6 +124,15 @@ cdef class DockingKernel:
     cdef double[::1] gamma_dots, v_corr_dots
     cdef readonly object guards, outputs
     cdef double[::1] _guards, _outputs
+    cdef Geometry* geometry           # each arm's contact geometry of the last _arms()
+    cdef ContactTerms* terms          # and its contact's terms, which _books() reads
+
+    def __cinit__(self, *args, **kwargs):
+        self.geometry, self.terms = NULL, NULL
+
+    def __dealloc__(self):
+        PyMem_Free(self.geometry)
+        PyMem_Free(self.terms)
 
     def __init__(self, *, LoopKernel loop, tuple faces, tuple contacts, tuple sensors,
                  tuple limits, RigidBody body, PaperPath path, int size, int obj, int n_mode,
@@ -169,6 +179,10 @@ cdef class DockingKernel:
         self.tip_acc = np.zeros(2 * n)
         self.guards, self.outputs = np.zeros(n_guard), np.zeros(n_output)
         self._guards, self._outputs = self.guards, self.outputs
+        self.geometry = <Geometry*>PyMem_Malloc(n * sizeof(Geometry))
+        self.terms = <ContactTerms*>PyMem_Malloc(n * sizeof(ContactTerms))
+        if self.geometry == NULL or self.terms == NULL:
+            raise MemoryError()
 
     def configuration(self, const double[::1] x, double[::1] q):
         """Write Pinocchio's ``q`` (nq,) of the robot's state into ``q``: the planar root's
@@ -190,15 +204,16 @@ cdef class DockingKernel:
                     const double* vel, double* dx) noexcept:
         """Each arm's contact, sensor and force-limit law: ``forces``, ``gammas``, the laws'
         corrections of ``v_ref`` and ``a_ref``, the guards, the outputs and (where ``dx`` is
-        not NULL) the sensors' and the laws' state rates."""
+        not NULL) the sensors' and the laws' state rates. Keeps each arm's contact geometry
+        and terms for :meth:`_books`."""
         cdef int k, i, o, r
         cdef Face face
         cdef ContactLaw contact
         cdef ForceSensor sensor
         cdef ForceLimitLaw law
         cdef ImpedanceArm arm
-        cdef Geometry g
-        cdef ContactTerms c
+        cdef Geometry* g
+        cdef ContactTerms* c
         cdef Limit lim
         cdef double sensed, sensed_rate
         cdef double* rate
@@ -207,8 +222,9 @@ cdef class DockingKernel:
             contact = <ContactLaw>self.contacts[k]
             sensor = <ForceSensor>self.sensors[k]
             law = <ForceLimitLaw>self.limits[k]
-            face.geometry(&pos[2 * k], &vel[2 * k], &x[self.obj], &g)
-            contact.evaluate(&g, mode[self.contact_mode[k]], &c)
+            g, c = &self.geometry[k], &self.terms[k]
+            face.geometry(&pos[2 * k], &vel[2 * k], &x[self.obj], g)
+            contact.evaluate(g, mode[self.contact_mode[k]], c)
             self.forces[2 * k], self.forces[2 * k + 1] = c.fx, c.fy
             o = self.contact_output[k]
             self._outputs[o], self._outputs[o + 1], self._outputs[o + 2] = c.fx, c.fy, c.normal
@@ -236,31 +252,29 @@ cdef class DockingKernel:
 
     cdef void _books(self, double t, const double[::1] x, const int[::1] mode,
                      double[::1] dx) noexcept:
-        """The energy books after the solve: the true rates of what the closed loop held (the
-        compression's, each contact force's, its sensed force's, its law's), then each arm's
-        controller books."""
-        cdef int k, o = self.obj, s_off
+        """The energy books after the solve and :meth:`_arms`: the true rates of what the closed
+        loop held (the compression's, each contact force's, its sensed force's, its law's),
+        then each arm's controller books."""
+        cdef int k, o = self.obj
         cdef Face face
         cdef ContactLaw contact
         cdef ForceSensor sensor
         cdef ForceLimitLaw law
-        cdef Geometry g
-        cdef ContactTerms c
-        cdef double delta_ddot, force_rate, sensed, sensed_rate, ignored
+        cdef Geometry* g
+        cdef double delta_ddot, force_rate, sensed, sensed_rate
         self.loop.tip_accelerations(x, dx, &self.tip_acc[0])
         for k in range(self.n_arms):
             face = <Face>self.faces[k]
             contact = <ContactLaw>self.contacts[k]
             sensor = <ForceSensor>self.sensors[k]
             law = <ForceLimitLaw>self.limits[k]
-            face.geometry(&self.loop.pos[2 * k], &self.loop.vel[2 * k], &x[o], &g)
-            contact.evaluate(&g, mode[self.contact_mode[k]], &c)
-            delta_ddot = face.compression_acceleration(&g, &self.tip_acc[2 * k], &x[o], &dx[o + 3])
+            g = &self.geometry[k]
+            delta_ddot = face.compression_acceleration(g, &self.tip_acc[2 * k], &x[o], &dx[o + 3])
             force_rate = contact.force_rate(g.delta, g.delta_dot, delta_ddot,
                                             mode[self.contact_mode[k]])
-            s_off = self.sensor_state[k]
-            sensed = sensor.measure(c.normal, &x[s_off], &self.scratch[0], &ignored)
-            sensed_rate = sensor.rate(c.normal, force_rate, &x[s_off])
+            sensed = self._outputs[self.sensor_output[k]]
+            sensed_rate = sensor.rate(self.terms[k].normal, force_rate,
+                                      &x[self.sensor_state[k]])
             law.rates(t, mode[0], sensed, sensed_rate, &x[self.limit_state[k]],
                       &dx[self.limit_state[k]], &mode[self.limit_mode[k]], &self.gamma_dots[k],
                       &self.v_corr_dots[k])
