@@ -18,6 +18,7 @@ and sampled into a :class:`ffdock.result.Result` by :func:`ffdock.result.collect
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from functools import partial
 
 import numpy as np
@@ -221,6 +222,14 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
     def fail(t_fail, reason):
         raise SimulationError(t_fail, reason, result("failed", reason, t_fail))
 
+    @contextmanager
+    def evaluating(t_at):
+        """A right-hand side that cannot be evaluated fails the run at ``t_at``."""
+        try:
+            yield
+        except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
+            fail(t_at, f"the right-hand side could not be evaluated ({exc})")
+
     # Ctrl-C anywhere in the loop (the solver, an event, the progress callback) keeps the
     # pieces completed before it.
     try:
@@ -229,28 +238,23 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
             mode[0] = phase
             if phase:
                 events.append(Event(t, f"phase_{PHASES[phase]}", ""))
-                try:
+                with evaluating(t):
                     system.book_jumps(t, x.copy(), before, x, mode, "phase")
-                except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
-                    fail(t, f"the right-hand side could not be evaluated ({exc})")
             while t < t_stop:
                 if n_pieces >= sv.max_events:
                     fail(t, f"more than {sv.max_events} solver events (modes chattering)")
                 guards = _guard_events(system, mode)
-                try:
-                    with np.errstate(over="raise", invalid="raise", divide="raise"):
-                        sol = solve_ivp(
-                            partial(system.rhs, mode=mode),
-                            (t, t_stop),
-                            x,
-                            method=sv.method,
-                            rtol=sv.rtol,
-                            atol=sv.atol,
-                            events=[*guards, *step_ends, runaway, budget],
-                            dense_output=True,
-                        )
-                except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
-                    fail(t, f"the right-hand side could not be evaluated ({exc})")
+                with evaluating(t), np.errstate(over="raise", invalid="raise", divide="raise"):
+                    sol = solve_ivp(
+                        partial(system.rhs, mode=mode),
+                        (t, t_stop),
+                        x,
+                        method=sv.method,
+                        rtol=sv.rtol,
+                        atol=sv.atol,
+                        events=[*guards, *step_ends, runaway, budget],
+                        dense_output=True,
+                    )
                 n_pieces += 1
                 nfev = system.nfev
                 t_new = float(sol.t[-1])
@@ -274,12 +278,10 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
                             f"reached only t = {t_new:.6g} s (the gains make the system too "
                             f'stiff for {sv.method}; try solver.method = "Radau" or softer gains)',
                         )
-                    try:  # the switches' jumps of stored energy need the new mode's rhs
+                    with evaluating(t_new):  # the switches' energy jumps need the new rhs
                         mode = _switch(
                             system, sol, guards, mode, x_new, switched_at, engaged, events
                         )
-                    except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
-                        fail(t_new, f"the right-hand side could not be evaluated ({exc})")
                 t, x = t_new, x_new
                 if progress is not None:
                     progress(t)
