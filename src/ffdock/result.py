@@ -283,27 +283,20 @@ class Result:
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         columns = csv_columns(self.labels)
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow([name for name, _ in columns])
-        values = [get(self) for _, get in columns]
-        for i in range(self.t.size):
-            writer.writerow([v[i] if v.dtype.kind == "U" else repr(float(v[i])) for v in values])
+        energy = energy_columns(self.tips)
         paths = {
             "csv": directory / "trajectory.csv",
             "energy": directory / "energy.csv",
             "npz": directory / "trajectory.npz",
             "summary": directory / "summary.json",
         }
-        atomic_write_text(paths["csv"], buf.getvalue())
-        names = energy_columns(self.tips)
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(["t", *names])
-        values = [self.t, *(self.energy[name] for name in names)]
-        for i in range(self.t.size):
-            writer.writerow([repr(float(v[i])) for v in values])
-        atomic_write_text(paths["energy"], buf.getvalue())
+        atomic_write_text(
+            paths["csv"], _csv_text({name: get(self) for name, get in columns}, self.t.size)
+        )
+        atomic_write_text(
+            paths["energy"],
+            _csv_text({"t": self.t, **{name: self.energy[name] for name in energy}}, self.t.size),
+        )
         npz = io.BytesIO()
         arrays = {name: getattr(self, name) for name in SERIES}
         np.savez_compressed(
@@ -407,6 +400,18 @@ def _books(system: DockingSystem, X, dX, outputs, kinetic, twist):
         energy[f"{domain}_dissipated"] = dissipated
         energy[f"residual_{domain}"] = stored - stored[:1] - work + dissipated
     return {k: _frozen(v) for k, v in energy.items()}, {k: _frozen(v) for k, v in power.items()}
+
+
+def _csv_text(columns: Mapping[str, np.ndarray], n: int) -> str:
+    """A CSV file's text: a header and ``n`` rows of the series ``columns`` (name -> (n,)),
+    numbers as ``repr(float)`` (they read back exactly), strings as they are."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    values = list(columns.values())
+    for i in range(n):
+        writer.writerow([v[i] if v.dtype.kind == "U" else repr(float(v[i])) for v in values])
+    return buf.getvalue()
 
 
 def _json_default(obj):
