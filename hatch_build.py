@@ -27,12 +27,6 @@ PACKAGE = Path("src", "ffdock")
 EXTENSIONS = ("_grasp", "_impedance", "_system")
 
 
-def sources(root: Path) -> list[Path]:
-    """Every file the extensions are built from (``.pyx`` and ``.pxd``)."""
-    return [root / PACKAGE / f"{name}{ext}" for name in EXTENSIONS for ext in (".pyx", ".pxd")
-            if (root / PACKAGE / f"{name}{ext}").exists()]  # fmt: skip
-
-
 def build_extensions(root: Path, build_dir: Path) -> list[Path]:
     """Cythonize and compile :data:`EXTENSIONS` under ``build_dir``; the built modules' paths."""
     from Cython.Build import cythonize

@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 
 from ffdock.scenario import load_scenario
 from ffdock.simulate import simulate
+from ffdock.sweep import BAND
 
 LAWS = {"stiff_gripper": "the paper's law (Eqs 14-15)", "stiff_grasp": "force-tracking law"}
 
@@ -42,9 +43,11 @@ def main(argv=None):
         ) + (f"; crush at {crushed[0]:.2f} s" if crushed else "; no crush"))  # fmt: skip
         for k, tip in enumerate(result.tips):
             ax.plot(result.t, result.force[:, k], lw=1.6, label=f"gripper, {tip}")
-        ax.axhspan(36, 45, color="tab:green", alpha=0.12, label="band [36, 45] N")
+        lo, hi = BAND
+        ax.axhspan(lo, hi, color="tab:green", alpha=0.12, label=f"band [{lo:g}, {hi:g}] N")
         ax.axhline(result.F_lim, color="k", ls="--", lw=1, label=f"F_lim = {result.F_lim:g} N")
-        ax.axhline(60, color="tab:purple", ls="-.", lw=1, label="crush limit = 60 N")
+        crush = result.scenario.contact.crush_limit
+        ax.axhline(crush, color="tab:purple", ls="-.", lw=1, label=f"crush limit = {crush:g} N")
         ax.axvline(result.scenario.trajectory.t0, color="0.6", ls=":", lw=1, label="t0")
         ax.set(ylabel="normal force (N)", title=f"{label}, K_g = {args.K_g:g} N/m, 10 kg")
         ax.grid(alpha=0.3)

@@ -37,7 +37,7 @@ import pinocchio as pin
 
 from . import dynamics as dy
 from ._ext import load
-from .errors import NONNEGATIVE, POSITIVE, InputError, check_fields, check_number
+from .errors import NONNEGATIVE, POSITIVE, InputError, check_fields
 from .hybrid import Switch, Watch
 
 _impedance = load("_impedance")
@@ -310,8 +310,7 @@ class ForceTrackingParams(ForceLimitParams):
     grows as ``v_max (1 - exp(-t / T_s))``, so that a stiff gripper is not struck."""
 
     def __post_init__(self):
-        check_number(f"{type(self).__name__}.F_lim", self.F_lim, **POSITIVE)
-        check_fields(
+        check_fields(  # in field order: F_lim is checked before the range it bounds
             self,
             {
                 "F_lim": POSITIVE,

@@ -366,6 +366,14 @@ _UNITS = {
 }
 
 
+def _key_label(key: str) -> str:
+    """An axis label for a scenario key: the key and its unit (:data:`_UNITS`)."""
+    unit = _UNITS.get(key.replace("adaptive.", "force_limit.", 1)) or (
+        "deg" if key.startswith("initial.joints_deg.") else ""
+    )
+    return f"{key} ({unit})" if unit else key
+
+
 def plot_force_band(result, key: str):
     """The docking force band (min..max per arm) of every run of a sweep against ``key``'s values.
 
@@ -408,7 +416,6 @@ def plot_force_band(result, key: str):
     if len(f_lims) == 1:
         (f_lim,) = f_lims
         ax.axhline(f_lim, color="k", ls="--", lw=1, label=f"F_lim = {f_lim:g} N")
-    colours = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
     for k, arm in enumerate(result.labels):
         rows = [r for r in result.rows if r[f"dock_F_min_{arm}"] is not None]
         xs = [place(r[key], k) for r in rows]
@@ -416,51 +423,37 @@ def plot_force_band(result, key: str):
             xs,
             [r[f"dock_F_min_{arm}"] for r in rows],
             [r[f"dock_F_max_{arm}"] for r in rows],
-            color=colours[k % len(colours)],
+            color=_colour(k),
             lw=3,
             alpha=0.8,
             label=f"arm {arm}: min..max",
         )
-        ax.plot(
-            xs, [r[f"dock_F_mean_{arm}"] for r in rows], "o", color=colours[k % len(colours)], ms=4
-        )
+        ax.plot(xs, [r[f"dock_F_mean_{arm}"] for r in rows], "o", color=_colour(k), ms=4)
         if len(f_lims) > 1:
             ax.plot(
                 xs, [r["F_lim"] for r in rows], "_", color="k", ms=10, label="F_lim" if k else None
             )
-    blended = ax.get_xaxis_transform()
-    out = [r for r in result.rows if r["status"] == "ok" and not r["in_band"]]
-    bad = [r for r in result.rows if r["status"] not in ("ok", "pending")]
-    if out:
-        ax.plot(
-            [place(r[key], 0) for r in out],
-            [0.04] * len(out),
-            "v",
-            color="tab:orange",
-            ms=8,
-            transform=blended,
-            label="not in band (why_not in sweep.csv)",
-        )
-    if bad:
-        ax.plot(
-            [place(r[key], 0) for r in bad],
-            [0.04] * len(bad),
-            "X",
-            color="k",
-            ms=8,
-            transform=blended,
-            label="run failed or not run (reason in sweep.csv)",
-        )
+    # The runs out of the band and those that failed, marked at the foot of the axes.
+    marks = (
+        (lambda r: r["status"] == "ok" and not r["in_band"], "v", "tab:orange",
+         "not in band (why_not in sweep.csv)"),
+        (lambda r: r["status"] not in ("ok", "pending"), "X", "k",
+         "run failed or not run (reason in sweep.csv)"),
+    )  # fmt: skip
+    for which, marker, colour, label in marks:
+        runs = [r for r in result.rows if which(r)]
+        if runs:
+            ax.plot(
+                [place(r[key], 0) for r in runs], [0.04] * len(runs), marker, color=colour, ms=8,
+                transform=ax.get_xaxis_transform(), label=label,
+            )  # fmt: skip
     if log:
         ax.set_xscale("log")
     if not numeric:
         ax.set_xticks(range(len(values)), [value_text(v) for v in values])
-    unit = _UNITS.get(key.replace("adaptive.", "force_limit.", 1)) or (
-        "deg" if key.startswith("initial.joints_deg.") else ""
-    )
     counts = result.counts()
     ax.set(
-        xlabel=f"{key} ({unit})" if unit else key,
+        xlabel=_key_label(key),
         ylabel="normal gripping force while docking (N)",
         title=(
             f"Docking force band against {key}: {counts['in_band']} of {counts['runs']} runs "
@@ -568,14 +561,9 @@ def plot_force_map(result, row_key: str, col_key: str):
         else:
             set_ticks(values, [f"{v:g}" for v in values])
         set_ticks([], minor=True)
-
-    def label(key):
-        unit = _UNITS.get(key.replace("adaptive.", "force_limit.", 1))
-        return f"{key} ({unit})" if unit else key
-
     counts = result.counts()
     lo, hi = result.band
-    ax.set(xlabel=label(col_key), ylabel=label(row_key))
+    ax.set(xlabel=_key_label(col_key), ylabel=_key_label(row_key))
     ax.set_title(
         f"{result.scenario}: {counts['in_band']} of {counts['runs']} runs in band "
         f"[{lo:g}, {hi:g}] N\npeak normal force (N); below: docking min..max",

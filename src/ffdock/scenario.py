@@ -114,14 +114,14 @@ class RobotSpec:
     def __post_init__(self):
         object.__setattr__(self, "tips", _names("robot.tips", self.tips, empty=True))
         object.__setattr__(self, "labels", _names("robot.labels", self.labels, empty=True))
-        if self.labels and len(self.labels) != (len(self.tips) or len(self.labels)):
+        if self.labels and not self.tips:
+            raise InputError("robot.labels", "given without tips", "expected robot.tips too")
+        if self.labels and len(self.labels) != len(self.tips):
             raise InputError(
                 "robot.labels",
                 f"got {len(self.labels)} for {len(self.tips)} tips",
                 "expected one label per tip",
             )
-        if self.labels and not self.tips:
-            raise InputError("robot.labels", "given without tips", "expected robot.tips too")
         figures = tuple(self.figures) if isinstance(self.figures, list | tuple) else None
         if figures is None or not all(
             isinstance(f, int) and not isinstance(f, bool) and 1 <= f <= 99 for f in figures

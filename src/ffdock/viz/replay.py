@@ -36,16 +36,8 @@ def record_animation(
 
     Parameters
     ----------
-    result : ffdock.simulate.Result
-        The run (see :mod:`ffdock.viz.scene` for the attributes read).
-    robot : Robot, optional
-        The robot that ran; default ``load_robot(result.urdf, tips=result.tips)``.
-    fps : float
-        Frames per second of the animation (frame ``k`` shows time ``t[0] + k / fps``), s^-1.
-    object_height : float
-        Drawn size of the object along an object axis that no contact face lies on, m.
-    marker_radius : float
-        Radius of a contact marker at ``F = F_lim``, m (it scales with ``F / F_lim``).
+    result, robot, fps, object_height, marker_radius
+        As in :class:`~ffdock.viz.scene.Scene`.
 
     Returns
     -------
