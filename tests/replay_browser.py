@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import base64
 import io
+import os
 import re
 import shutil
 import sys
@@ -61,6 +62,19 @@ _TWO_FRAMES_JS = "new Promise(r => requestAnimationFrame(() => requestAnimationF
 def find_chromium() -> str | None:
     """Path of Debian's ``chromium`` (or ``chromium-browser``), or None."""
     return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def chromium_for_test() -> str:
+    """:func:`find_chromium` for a test: skip it without chromium, but fail it where ``CI`` is
+    set (to anything but empty, 0, false or no), since CI installs chromium to run it."""
+    import pytest
+
+    found = find_chromium()
+    if found is None:
+        if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
+            pytest.fail("chromium is not installed, and CI is set so this test must run")
+        pytest.skip("chromium is not installed (Debian: apt-get install chromium)")
+    return found
 
 
 def page_commands(page: str) -> list[dict]:

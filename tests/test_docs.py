@@ -175,19 +175,10 @@ def test_simulate_api_page_documents_simulate_with_its_sections(site):
     assert 'href="result.html#ffdock.result.Result"' in text
 
 
-def _chromium() -> str:
-    found = replay_browser.find_chromium()
-    if found is None:
-        if os.environ.get("CI"):
-            pytest.fail("chromium is not installed, and CI is set so this test must run")
-        pytest.skip("chromium is not installed (Debian: apt-get install chromium)")
-    return found
-
-
 def test_the_docking_page_in_chromium_loads_every_image(site):
     from playwright.sync_api import sync_playwright
 
-    chromium = _chromium()
+    chromium = replay_browser.chromium_for_test()
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=chromium, args=replay_browser.CHROMIUM_ARGS)
         try:

@@ -357,6 +357,49 @@ def test_rates_equal_central_differences_along_random_motions():
             assert s_dot == pytest.approx((sp - sm) / (2 * h), abs=1e-8)
 
 
+def test_normal_force_rate_is_the_complex_step_derivative_of_the_law_typed():
+    # dF/dt of the normal force along delta(t) = delta + delta_dot t + delta_ddot t^2 / 2
+    # (the rate the energy books read, ContactLaw.force_rate), against the complex-step
+    # derivative Im F(i h) / h of the law typed (typed_normal): no subtraction, so it is
+    # exact to the round-off of F's own terms at h = 1e-30 (truncation h^2 |F'''| / 6,
+    # below 1e-58 N/s). Budget: 4 eps times the sum of |terms| of dF/dt (each product has
+    # a relative error of a few eps and the sum cancels at most what those terms hold).
+    # Measured: at most 0.33 of it.
+    rng = np.random.default_rng(20261223)
+    eps, h = np.finfo(float).eps, 1e-30
+    laws = [
+        ContactParams(K_g=float(rng.uniform(1, 1e4)), R_g=float(rng.uniform(0, 1e3)))
+        for _ in range(20)
+    ] + [
+        HuntCrossleyParams(
+            K=float(rng.uniform(1, 1e5)),
+            n=float(rng.uniform(1, 2.5)),
+            lam=float(rng.uniform(0, 1e4)),
+        )
+        for _ in range(20)
+    ]
+    for params in laws:
+        law = params.kernel()
+        delta, delta_dot, delta_ddot = rng.uniform(0.001, 0.2), rng.uniform(-0.05, 2), rng.normal()
+        assert typed_normal(params, delta, delta_dot) > 0  # the draws push: F is the law
+        z = 1j * h
+        F_z = typed_normal(params, delta + delta_dot * z, delta_dot + delta_ddot * z)
+        reference = F_z.imag / h
+        if isinstance(params, ContactParams):
+            terms = [params.K_g * delta_dot, params.R_g * delta_ddot]
+        else:
+            a, da = delta**params.n, params.n * delta ** (params.n - 1)
+            terms = [params.K * da * delta_dot, params.lam * da * delta_dot**2,
+                     params.lam * a * delta_ddot]  # fmt: skip
+        budget = 4 * eps * sum(abs(x) for x in terms)
+        assert abs(law.normal_rate(delta, delta_dot, delta_ddot) - reference) <= budget, params
+        # Out of contact (the mode a simulator holds) the force is zero, and so its rate.
+        assert law.normal_rate(delta, delta_dot, delta_ddot, active=False) == 0.0
+    # Clamped at zero in contact (separating faster than the spring relaxes: K_g delta +
+    # R_g delta_dot = 1 - 10 < 0 N), the force is zero, and so its rate.
+    assert PAPER.kernel().normal_rate(0.01, -1.0, 5.0) == 0.0
+
+
 # --------------------------------------------------------------------------- action = reaction
 
 

@@ -292,15 +292,6 @@ def test_the_package_drives_no_browser():
 # --------------------------------------------------------------------------- headless Chromium
 
 
-def _chromium() -> str:
-    found = replay_browser.find_chromium()
-    if found is None:
-        if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
-            pytest.fail("chromium is not installed, and CI is set so this test must run")
-        pytest.skip("chromium is not installed (Debian: apt-get install chromium)")
-    return found
-
-
 def _project(points: np.ndarray, commands: list[dict], size: tuple[int, int]) -> np.ndarray:
     """Pixels (n, 2), x right and y down, of world points (n, 3) m, through the page's camera.
 
@@ -405,7 +396,7 @@ def test_replay_renders_the_run_in_chromium(robot, tmp_path, capsys):
     passes where the picture shows the expected colour there and the same page with
     everything hidden (the empty scene) does not.
     """
-    chromium = _chromium()
+    chromium = replay_browser.chromium_for_test()
     run = standin_run(robot)
     html = viz.write_html(run, tmp_path / "replay.html", robot=robot)
     size = (1280, 720)
