@@ -535,3 +535,113 @@ def test_three_arm_modes_start_in_contact_with_force_control_off(three_arm_scena
     guards = system.observe(0.0, x, mode)["guards"]
     contact = [g for g in system.guard_list if g.on == "contact_on"]
     assert all(guards[g.index] >= -SWITCH_HYSTERESIS for g in contact)
+
+
+# --------------------------------------------------------------------------- the series
+
+
+def rhs_samples(system, cases):
+    """What the right-hand side shows at each case: its outputs and guards (the closed loop
+    solved, the controllers' stored energies from its books), the tips, and Pinocchio's
+    momentum and kinetic energy of the robot from computeAllTerms."""
+    out = {"outputs": [], "guards": [], "tip": [], "tip_vel": [], "momentum": [], "kinetic": []}
+    robot = system.robot
+    model, data, nv = robot.model, robot.model.createData(), robot.nv
+    for t, x, mode in cases:
+        system.rhs(t, x, mode)
+        out["outputs"].append(system.kernel.outputs.copy())
+        out["guards"].append(system.kernel.guards.copy())
+        q, v = dy.configuration(robot, x[:nv]), x[nv : 2 * nv]
+        pin.computeAllTerms(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        out["tip"].append([data.oMf[f].translation[:2].copy() for f in robot.tip_frames])
+        out["tip_vel"].append(
+            [(pin.getFrameJacobian(model, data, f, LWA) @ v)[:2] for f in robot.tip_frames]
+        )
+        # About the world origin: L = L_G + c x p, with hg at the centre of mass c.
+        p, L_G, c = data.hg.linear, data.hg.angular, data.com[0]
+        out["momentum"].append([p[0], p[1], L_G[2] + c[0] * p[1] - c[1] * p[0]])
+        M = np.triu(data.M) + np.triu(data.M, 1).T
+        out["kinetic"].append(0.5 * v @ M @ v)  # v^T M v / 2
+    return {k: np.array(v) for k, v in out.items()}
+
+
+@pytest.mark.parametrize("name", ["paper", "lagging_sensor", "hunt_crossley", "force_tracking"])
+def test_the_compiled_pass_over_the_samples_shows_what_the_rhs_shows(name):
+    """samples() (observation pass, no solve) against the rhs (full pass and solve) at the same
+    states: the same laws on the same numbers, so equal to the round-off of the tip velocity
+    (J v summed by Pinocchio in the reference, by the kernel in samples())."""
+    overrides = {"force_limit.law": "force_tracking"} if name == "force_tracking" else {}
+    system = DockingSystem(load_scenario("paper", {**SCENARIOS.get(name, {}), **overrides}))
+    cases = list(random_cases(system, 48, seed=21))
+    ref = rhs_samples(system, cases)
+    got = system.samples(
+        np.array([c[0] for c in cases]), np.array([c[1] for c in cases]), [c[2] for c in cases]
+    )
+    for key, value in ref.items():
+        # 1e3 (the largest gain acting on a velocity, N s/m or N/m) x 100 eps of each value's
+        # scale: the summation order of J v and of the momentum's cross product.
+        scale = max(float(np.abs(value).max()), 1.0)
+        np.testing.assert_allclose(
+            got[key], value, rtol=0, atol=1e3 * ROUNDING * EPS * scale, err_msg=key
+        )
+
+
+def run_with_samples(scenario, monkeypatch):
+    """A run and what its series were made from: the samples' times, states, rates, modes."""
+    import ffdock.simulate as simulate_module
+
+    captured, collect = {}, simulate_module.collect
+
+    def capture(system, t, X, dX, modes, **kwargs):
+        captured.update(t=t, X=X, dX=dX, modes=modes)
+        return collect(system, t, X, dX, modes, **kwargs)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(simulate_module, "collect", capture)
+        result = simulate_module.simulate(scenario)
+    return result, captured
+
+
+def worst_power_error(scenario, monkeypatch):
+    """The largest difference, over the controllers' books, between the run's power series
+    (the dense output's rate) and the right-hand side's rate at the same samples, relative to
+    that book's peak power."""
+    result, cap = run_with_samples(scenario, monkeypatch)
+    system = DockingSystem(scenario)
+    samples = zip(cap["t"], cap["X"], cap["modes"], strict=True)
+    exact = np.array([system.rhs(t, x, m) for t, x, m in samples])
+    worst = 0.0
+    for part in system.parts_of("controller"):
+        tip = system.robot.tips[part.arm]
+        for name in part.state_names:
+            if not name.startswith(("W_", "D_")):
+                continue
+            rate = name.replace("W_", "P_", 1).replace("D_", "P_dissipated_", 1)
+            i = part.states.start + part.state_names.index(name)
+            peak = float(np.abs(exact[:, i]).max())
+            if peak > 0.0:
+                err = float(np.abs(result.power[f"{rate}_{tip}"] - exact[:, i]).max())
+                worst = max(worst, err / peak)
+    return worst
+
+
+def test_the_books_powers_are_the_rhs_rates_to_the_dense_outputs_accuracy(monkeypatch):
+    """The controllers' powers come from the solver's dense output, not from a second solve:
+    at the paper's tolerances within 1e-5 of each power's peak (measured 1.9e-6: the
+    interpolant's derivative error, in the docking phase's long steps), and 100 times tighter
+    tolerances shrink that error at least 10 times (an interpolant's error, not a bias)."""
+    scenario = load_scenario("paper")
+    loose = worst_power_error(scenario, monkeypatch)
+    tight = worst_power_error(
+        dataclasses.replace(
+            scenario,
+            solver=dataclasses.replace(
+                scenario.solver, rtol=scenario.solver.rtol / 100, atol=scenario.solver.atol / 100
+            ),
+        ),
+        monkeypatch,
+    )
+    assert loose <= 1e-5, loose
+    assert tight <= loose / 10, (loose, tight)
+    print(f"power error: {loose:.2e} of the peak at the paper's tolerances, {tight:.2e} tighter")

@@ -55,6 +55,7 @@ cdef class ImpedanceArm:
                      const double* vel_base, const double* Am_v, const double* v_ref,
                      double gamma, double gamma_dot, double v_corr_dot, double a_corr,
                      double* dx, double* stored) noexcept nogil
+    cdef void stored_energy(self, const double* x, double* stored) noexcept nogil
 
 cdef class LoopKernel:
     cdef readonly int nv, nb, n_arms, d, n_u
@@ -81,3 +82,5 @@ cdef class LoopKernel:
     cdef void energy(self, const double[::1] x, const double* v_ref, const double* gammas,
                      const double* gamma_dots, const double* v_corr_dots, const double* a_corrs,
                      double[::1] dx, double* stored, const int* stored_offsets) noexcept
+    cdef void stored(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     double* stored, const int* stored_offsets) noexcept

@@ -345,16 +345,12 @@ cdef class ImpedanceArm:
         (v_corr_dot - a_corr) n)``: the last term is the law's injection.
         """
         cdef int nf = self.nf, d = self.d, r, j, b = self.books
-        cdef const double* q_f = x + self.offset
         cdef const double* q_f_dot = x + self.offset + nf
-        cdef const double* z = x + self.offset + 2 * nf
         cdef double u, n_vtf = 0.0, n_e = 0.0, act = 0.0, ref = 0.0, meas = 0.0, drive = 0.0
         cdef double feedback = 0.0
-        cdef double v_tf, e2 = 0.0, z2 = 0.0, kin = 0.0, pot = 0.0, diss_f = 0.0
+        cdef double v_tf, e2 = 0.0, diss_f = 0.0
         for j in range(nf):
             n_vtf += self.nJf[j] * q_f_dot[j]
-            kin += 0.5 * self.MF[j] * q_f_dot[j] * q_f_dot[j]
-            pot += 0.5 * self.K_F * q_f[j] * q_f[j]
             diss_f += self.R_F * q_f_dot[j] * q_f_dot[j]
         for r in range(d):
             u = -nu[r] / self.mu
@@ -368,10 +364,26 @@ cdef class ImpedanceArm:
             feedback += (1.0 - gamma) * u * self.n[r] * n_vtf
             n_e += self.n[r] * self.e[r]
             e2 += self.e[r] * self.e[r]
-            z2 += z[r] * z[r]
         dx[b], dx[b + 1], dx[b + 2], dx[b + 3], dx[b + 4] = act, ref, meas, drive, feedback
         dx[b + 5] = self.M_c * n_e * (gamma_dot * n_vtf + v_corr_dot - a_corr)
         dx[b + 6], dx[b + 7] = self.R_c * e2, diss_f
+        self.stored_energy(x, stored)
+
+    cdef void stored_energy(self, const double* x, double* stored) noexcept nogil:
+        """The arm's stored energies after :meth:`prepare` (J), a function of the state alone:
+        ``M_c |e|^2 / 2 + K_c |z|^2 / 2``, the foundation's kinetic ``q_f_dot^T M_F q_f_dot / 2``
+        and potential ``K_F |q_f|^2 / 2``."""
+        cdef int nf = self.nf, d = self.d, r, j
+        cdef const double* q_f = x + self.offset
+        cdef const double* q_f_dot = x + self.offset + nf
+        cdef const double* z = x + self.offset + 2 * nf
+        cdef double e2 = 0.0, z2 = 0.0, kin = 0.0, pot = 0.0
+        for j in range(nf):
+            kin += 0.5 * self.MF[j] * q_f_dot[j] * q_f_dot[j]
+            pot += 0.5 * self.K_F * q_f[j] * q_f[j]
+        for r in range(d):
+            e2 += self.e[r] * self.e[r]
+            z2 += z[r] * z[r]
         stored[0] = 0.5 * self.M_c * e2 + 0.5 * self.K_c * z2
         stored[1], stored[2] = kin, pot
 
@@ -447,18 +459,22 @@ cdef class LoopKernel:
         """The tips' positions, velocities ``J v``, ``J_base v_base``, ``A_m v`` and ``A_m_dot v``.
 
         ``jacobians``: the tips' Jacobians, then their time variations, (>= d, nv) each,
-        LOCAL_WORLD_ALIGNED, from the Pinocchio pass at ``x``.
+        LOCAL_WORLD_ALIGNED, from the Pinocchio pass at ``x``. Without the time variations
+        (``n_arms`` Jacobians: an observation, no solve follows), ``A_m_dot v`` is zero.
         """
         cdef int nv = self.nv, nb = self.nb, d = self.d, k, r, i, j
         cdef const double[:, :] Jk
         cdef const double[:, :] dJk
         cdef double s, sb, sd, sdb, vj, g1
-        if x.shape[0] < 2 * nv or len(jacobians) != 2 * self.n_arms:
+        cdef bint rates = len(jacobians) == 2 * self.n_arms
+        if x.shape[0] < 2 * nv or not (rates or len(jacobians) == self.n_arms):
             raise ValueError(f"LoopKernel: x has {x.shape[0]} entries (expected >= {2 * nv}) "
-                             f"and {len(jacobians)} Jacobians (expected {2 * self.n_arms})")
+                             f"and {len(jacobians)} Jacobians (expected {2 * self.n_arms}, or "
+                             f"{self.n_arms} without their time variations)")
         self.tip_positions()
         for k in range(self.n_arms):
-            Jk, dJk = jacobians[k], jacobians[self.n_arms + k]
+            Jk = jacobians[k]
+            dJk = jacobians[self.n_arms + k] if rates else Jk
             if (Jk.shape[0] < d or Jk.shape[1] != nv or dJk.shape[0] < d
                     or dJk.shape[1] != nv):
                 raise ValueError(f"LoopKernel: a Jacobian is {Jk.shape[0]} x {Jk.shape[1]} or "
@@ -469,12 +485,15 @@ cdef class LoopKernel:
                 s = sb = sd = sdb = 0.0
                 for j in range(nv):
                     vj = x[nv + j]
-                    self.J[i, j], self.Jd[i, j] = Jk[r, j], dJk[r, j]
+                    self.J[i, j] = Jk[r, j]
+                    self.Jd[i, j] = dJk[r, j] if rates else 0.0
                     s += Jk[r, j] * vj
-                    sd += dJk[r, j] * vj
+                    if rates:
+                        sd += dJk[r, j] * vj
                     if j < nb:
                         sb += Jk[r, j] * vj
-                        sdb += dJk[r, j] * vj
+                        if rates:
+                            sdb += dJk[r, j] * vj
                 self.vel[i], self.vel_base[i] = s, sb
                 self.Am_v[i], self.Am_dv[i] = s - g1 * sb, sd - g1 * sdb
         return 0
@@ -602,6 +621,24 @@ cdef class LoopKernel:
             arm.energy(&x[0], &self.nu[i], &self.vel[i], &self.vel_base[i], &self.Am_v[i],
                        &v_ref[i], gammas[k], gamma_dots[k], v_corr_dots[k], a_corrs[k], &dx[0],
                        stored + stored_offsets[k])
+
+    cdef void stored(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     double* stored, const int* stored_offsets) noexcept:
+        """Every arm's stored energies after :meth:`kinematics`, without the solve
+        (:meth:`ImpedanceArm.stored_energy`); arm ``k``'s go to ``stored + stored_offsets[k]``."""
+        cdef int k, i, d = self.d
+        cdef double phi = x[2] if self.planar else 0.0
+        cdef ImpedanceArm arm
+        cdef double base[2]
+        base[0] = self.base[0]
+        base[1] = self.base[1] if d == 2 else 0.0
+        for k in range(self.n_arms):
+            arm = <ImpedanceArm>self.arms[k]
+            i = d * k
+            # prepare() also forms the effort rows' right-hand side from a_ref, unused here
+            arm.prepare(&x[0], &self.pos[i], &self.vel[i], &self.vel_base[i], &self.Am_v[i],
+                        &self.Am_dv[i], base, phi, &v_ref[i], &v_ref[i], gammas[k])
+            arm.stored_energy(&x[0], stored + stored_offsets[k])
 
     # ------------------------------------------------------------------ from Python
 

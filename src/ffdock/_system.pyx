@@ -187,9 +187,13 @@ cdef class DockingKernel:
     def configuration(self, const double[::1] x, double[::1] q):
         """Write Pinocchio's ``q`` (nq,) of the robot's state into ``q``: the planar root's
         angle as (cos, sin), as :func:`ffdock.dynamics.configuration` does."""
-        cdef int j, nv = self.loop.nv
+        cdef int nv = self.loop.nv
         if x.shape[0] < nv or q.shape[0] != nv + 1:
             raise ValueError(f"DockingKernel.configuration: q must have {nv + 1} entries")
+        self._configuration(x, q)
+
+    cdef inline void _configuration(self, const double[::1] x, double[::1] q) noexcept:
+        cdef int j, nv = self.loop.nv
         q[0], q[1], q[2], q[3] = x[0], x[1], cos(x[2]), sin(x[2])
         for j in range(3, nv):
             q[j + 1] = x[j]
@@ -323,6 +327,61 @@ cdef class DockingKernel:
         self.loop.tip_positions()
         self.path.reference(t, mode[0], &self.v_ref[0], &self.a_ref[0])
         self._arms(t, x, mode, &self.loop.pos[0], &self.loop.vel[0], NULL)
+
+    def series(self, const double[::1] t, const double[:, ::1] X, const int[:, ::1] modes,
+               observation, q, v, const double[::1] hg,
+               const double[::1] com, double[:, :, ::1] tip, double[:, :, ::1] tip_vel,
+               double[:, ::1] centroidal, double[::1] kinetic, double[:, ::1] guards,
+               double[:, ::1] outputs):
+        """Every output and guard at the samples ``(t, X)`` (N,), (N, size) in ``modes``
+        (N, n_mode), without the closed loop's solve: one compiled pass.
+
+        Per sample it writes the robot's Pinocchio ``q`` and ``v`` into the arrays ``q`` and
+        ``v`` and calls ``observation(q, v)``, the Pinocchio pass of an observation
+        (:meth:`ffdock.dynamics.RobotPass.observation`), which returns the tips' Jacobians
+        and the robot's kinetic energy and leaves the centroidal momentum and the centre of
+        mass in the live views ``hg`` (6,) and ``com`` (3,). Writes the tips' positions and
+        velocities ``(N, n_arms, 2)``, ``centroidal`` (N, 9) (``hg`` then ``com``),
+        ``kinetic`` (N,), the guards and every part's outputs, the controllers' stored
+        energies included (functions of the state).
+        """
+        cdef int i, j, k, n = t.shape[0], nv = self.loop.nv
+        cdef const double[::1] x
+        cdef double[::1] qm = q
+        cdef double[::1] vm = v
+        if (X.shape[0] != n or modes.shape[0] != n or tip.shape[0] != n
+                or tip_vel.shape[0] != n or centroidal.shape[0] != n or kinetic.shape[0] != n
+                or guards.shape[0] != n or outputs.shape[0] != n):
+            raise ValueError(f"DockingKernel.series: every array must have {n} samples")
+        if (X.shape[1] != self.size or modes.shape[1] != self.n_mode
+                or qm.shape[0] != nv + 1 or vm.shape[0] != nv or hg.shape[0] != 6
+                or com.shape[0] != 3 or tip.shape[1] != self.n_arms or tip.shape[2] != 2
+                or tip_vel.shape[1] != self.n_arms or tip_vel.shape[2] != 2
+                or centroidal.shape[1] != 9 or guards.shape[1] != self._guards.shape[0]
+                or outputs.shape[1] != self._outputs.shape[0]):
+            raise ValueError("DockingKernel.series: an array's second size does not match "
+                             "the system's layout")
+        for i in range(n):
+            x = X[i]
+            self._configuration(x, qm)
+            for j in range(nv):
+                vm[j] = x[nv + j]
+            jacobians, kinetic[i] = observation(q, v)
+            self.loop.kinematics(x, jacobians)
+            self.path.reference(t[i], modes[i, 0], &self.v_ref[0], &self.a_ref[0])
+            self._arms(t[i], x, modes[i], &self.loop.pos[0], &self.loop.vel[0], NULL)
+            self.loop.stored(x, &self.v_ref[0], &self.gammas[0], &self._outputs[0],
+                             &self.controller_output[0])
+            for k in range(self.n_arms):
+                tip[i, k, 0], tip[i, k, 1] = self.loop.pos[2 * k], self.loop.pos[2 * k + 1]
+                tip_vel[i, k, 0] = self.loop.vel[2 * k]
+                tip_vel[i, k, 1] = self.loop.vel[2 * k + 1]
+            for j in range(6):
+                centroidal[i, j] = hg[j]
+            for j in range(3):
+                centroidal[i, 6 + j] = com[j]
+            guards[i, :] = self._guards
+            outputs[i, :] = self._outputs
 
     def tips(self):
         """The tips' positions and velocities of the last :meth:`rhs` or :meth:`observe`,

@@ -524,12 +524,16 @@ class RobotPass:
         self._velocities = tuple(
             partial(pin.getFrameVelocity, model, data, f, _LWA) for f in robot.tip_frames
         )
+        self._frame_jacobians = self._jacobians[: len(robot.tip_frames)]
         self.M, self.nle = data.M, data.nle
         """Views of the mass matrix (its upper triangle is Pinocchio's) and of ``h(q, v)``."""
         self.base = data.oMi[1].translation
         """View of the root body's position (the base's centre of mass), world."""
         self.tips = [data.oMf[f].translation for f in robot.tip_frames]
         """Views of the tips' positions, world, in arm order."""
+        self.hg, self.com = data.hg.vector, data.com[0]
+        """Views of the centroidal momentum (linear, then angular about the centre of mass,
+        world axes) and of the centre of mass, world."""
 
     def dynamics(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ...]:
         """Pass at ``(q, v)``; the tips' Jacobians, then their time variations, (6, nv) each.
@@ -540,6 +544,21 @@ class RobotPass:
         pin.computeAllTerms(model, data, q, v)
         pin.updateFramePlacements(model, data)
         return tuple(get() for get in self._jacobians)
+
+    def observation(self, q: np.ndarray, v: np.ndarray) -> tuple[tuple[np.ndarray, ...], float]:
+        """Pass at ``(q, v)`` for what is observed there, without the dynamics: the forward
+        kinematics, the centroidal momentum and the centre of mass (left in :attr:`hg` and
+        :attr:`com`), the kinetic energy, the joints' Jacobians and the frames' placements.
+
+        Returns the tips' Jacobians (6, nv) each, LOCAL_WORLD_ALIGNED, and the robot's kinetic
+        energy ``v^T M v / 2`` (J).
+        """
+        model, data = self.robot.model, self.data
+        pin.computeCentroidalMomentum(model, data, q, v)
+        kinetic = pin.computeKineticEnergy(model, data)
+        pin.computeJointJacobians(model, data)
+        pin.updateFramePlacements(model, data)
+        return tuple(get() for get in self._frame_jacobians), kinetic
 
     def kinematics(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Forward kinematics, centre of mass and momentum at ``(q, v)``, and the tips' placements.

@@ -1,11 +1,14 @@
 """A run's result: its series, sampled from the parts, its energy books, its summary and files.
 
 :func:`collect` turns what :func:`ffdock.simulate.simulate` integrated (the
-states on the sample grid and the modes they were in) into a :class:`Result`:
-per sample, one evaluation of the right-hand side
-(:meth:`ffdock.system.DockingSystem.samples`: the Pinocchio pass for the tips, the
-robot's momentum and kinetic energy, and the compiled parts), so every series is
-the parts' own law at that sample. Arrays are time-major and read-only.
+states on the sample grid, their rates and the modes they were in) into a
+:class:`Result`: one compiled pass over the samples
+(:meth:`ffdock.system.DockingSystem.samples`: per sample a Pinocchio pass for the
+tips, the robot's momentum and kinetic energy, then the compiled parts, without the
+closed loop's solve), so every series is the parts' own law at that sample. The
+powers of the energy books that need the state's derivative (the controllers'
+ports) are the rates of the books the solver integrated, from its dense output
+(:mod:`ffdock.simulate`). Arrays are time-major and read-only.
 
 The energy books (:attr:`Result.energy`, J, and :attr:`Result.power`, W), per
 domain, each element named after its arm's tip:
@@ -424,6 +427,7 @@ def collect(
     system: DockingSystem,
     t: np.ndarray,
     X: np.ndarray,
+    dX: np.ndarray,
     modes: list[np.ndarray],
     *,
     events: tuple[Event, ...],
@@ -434,10 +438,11 @@ def collect(
     n_pieces: int = 0,
     wall_time_s: float = 0.0,
 ) -> Result:
-    """The :class:`Result` of the samples ``X`` (N, n_state) at times ``t`` in ``modes`` (one per sample)."""
+    """The :class:`Result` of the samples ``X`` (N, n_state), their rates ``dX`` (N, n_state),
+    at times ``t`` in ``modes`` (one per sample)."""
     sc, robot, n = system.scenario, system.robot, t.size
     samples = system.samples(t, X, modes)
-    outputs, dX = samples["outputs"], samples["dx"]
+    outputs = samples["outputs"]
     series = {}
     for part in system.parts:
         if part.arm is None:

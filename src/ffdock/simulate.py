@@ -39,13 +39,29 @@ V_RUNAWAY = 1e3
 _SIMULTANEOUS = 1e-9
 
 
+#: Half the step (s) of the central difference of the solver's dense output that gives the
+#: state's rate at a sample (see _Recorder).
+RATE_STEP = 1e-6
+
+
 class _Recorder:
-    """The samples of the grid that the pieces cover, with the mode each was in."""
+    """The samples of the grid that the pieces cover, with the mode each was in.
+
+    Each sample's state comes from the solver's dense output, and so does its rate: the
+    central difference of the dense output over ``RATE_STEP`` either side, in one evaluation
+    with the states. The energy books read their powers there (the rates of the states that
+    integrate them), so the run's series need no second evaluation of the closed loop. The
+    dense output is a polynomial on each step (degree 7 for DOP853): the difference's error is
+    ``RATE_STEP^2 / 6`` times its third derivative, and its round-off ``eps |x| / RATE_STEP``,
+    both about 1e-9 of a power of the paper's run; where a sample falls on a step's end the
+    two sides are the two steps' interpolants, which differ by the solver's local error.
+    """
 
     def __init__(self, grid: np.ndarray) -> None:
         self.grid, self.next_index = grid, 0
         self.t: list[np.ndarray] = []
         self.x: list[np.ndarray] = []
+        self.dx: list[np.ndarray] = []
         self.modes: list[np.ndarray] = []
 
     def add(self, sol, t_a: float, t_b: float, mode: np.ndarray, last: bool) -> None:
@@ -54,15 +70,19 @@ class _Recorder:
         ts = self.grid[j:k]
         ts = ts[ts >= t_a - 1e-12]
         if ts.size:
+            n = ts.size
+            y = sol.sol(np.concatenate([ts, ts - RATE_STEP, ts + RATE_STEP]))
             self.t.append(ts)
-            self.x.append(sol.sol(ts).T)
-            self.modes.extend([mode] * ts.size)
+            self.x.append(y[:, :n].T)
+            self.dx.append(((y[:, 2 * n :] - y[:, n : 2 * n]) / (2.0 * RATE_STEP)).T)
+            self.modes.extend([mode] * n)
         self.next_index = k
 
-    def samples(self, size: int) -> tuple[np.ndarray, np.ndarray]:
+    def samples(self, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The sample times (N,), states (N, size) and their rates (N, size)."""
         if not self.t:
-            return np.empty(0), np.empty((0, size))
-        return np.concatenate(self.t), np.vstack(self.x)
+            return np.empty(0), np.empty((0, size)), np.empty((0, size))
+        return np.concatenate(self.t), np.vstack(self.x), np.vstack(self.dx)
 
 
 def _guard_events(system: DockingSystem, mode: np.ndarray) -> list:
@@ -212,9 +232,9 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
     step_ends = [] if progress is None else [_Progress(progress)]
 
     def result(status, message="", t_fail=None):
-        t_s, X = rec.samples(system.size)
+        t_s, X, dX = rec.samples(system.size)
         return collect(
-            system, t_s, X, rec.modes, events=tuple(sorted(events, key=lambda e: e.t)),
+            system, t_s, X, dX, rec.modes, events=tuple(sorted(events, key=lambda e: e.t)),
             status=status, message=message, t_fail=t_fail, nfev=nfev, n_pieces=n_pieces,
             wall_time_s=time.perf_counter() - t_start,
         )  # fmt: skip

@@ -321,43 +321,47 @@ class DockingSystem:
         return {key: value[0] for key, value in out.items()}
 
     def samples(
-        self, t: np.ndarray, X: np.ndarray, modes: list[np.ndarray]
+        self, t: np.ndarray, X: np.ndarray, modes: list[np.ndarray] | np.ndarray
     ) -> dict[str, np.ndarray]:
         """Everything the parts show at the states ``X`` (N, size), times ``t`` (N,), ``modes``.
 
-        One evaluation of :meth:`rhs` per sample, not counted in ``nfev``; its Pinocchio
-        pass (``computeAllTerms``) also leaves the robot's centroidal momentum and kinetic
-        energy, which this reads.
+        One compiled pass over the samples (:meth:`ffdock._system.DockingKernel.series`),
+        without the closed loop's solve: per sample a Pinocchio pass of observation
+        (:meth:`ffdock.dynamics.RobotPass.observation`: forward kinematics, the tips'
+        Jacobians, the centroidal momentum, the kinetic energy), then the compiled parts.
+        Every output is a function of the state; the rates of the energy books come from the
+        solver (:mod:`ffdock.simulate`). Not counted in ``nfev``.
 
         Returns
         -------
         dict
-            Time-major arrays: ``dx`` (N, size) the state's derivatives, whose entries of
-            the energy books are their powers (W); ``tip`` and ``tip_vel`` (N, n_arms, 2);
-            ``momentum`` (N, 3) the robot's ``(p_x, p_y, L_z)`` about the world origin;
-            ``kinetic`` (N,) its kinetic energy ``v^T M v / 2`` (J); ``guards`` and
-            ``outputs``.
+            Time-major arrays: ``tip`` and ``tip_vel`` (N, n_arms, 2); ``momentum`` (N, 3)
+            the robot's ``(p_x, p_y, L_z)`` about the world origin; ``kinetic`` (N,) its
+            kinetic energy ``v^T M v / 2`` (J); ``guards`` and ``outputs``.
         """
-        n, kernel, q, data = len(t), self.kernel, self._q, self._pass.data
-        dynamics, v = self._pass.dynamics, self._v
+        t = np.ascontiguousarray(t, dtype=float).reshape(-1)
+        n = t.size
+        X = np.ascontiguousarray(X, dtype=float).reshape(n, self.size)
+        modes = np.ascontiguousarray(modes, dtype=np.intc).reshape(n, self.n_modes)
         out = {
-            "dx": np.empty((n, self.size)),
             "tip": np.empty((n, self.n_arms, 2)),
             "tip_vel": np.empty((n, self.n_arms, 2)),
-            "momentum": np.empty((n, 3)),
             "kinetic": np.empty(n),
             "guards": np.empty((n, self.n_guards)),
             "outputs": np.empty((n, self.n_outputs)),
         }
-        for i in range(n):
-            x = X[i]
-            kernel.configuration(x, q)
-            out["dx"][i] = kernel.rhs(float(t[i]), x, modes[i], dynamics(q, x[v]))
-            out["tip"][i], out["tip_vel"][i] = kernel.tips()
-            p, L = dy.momentum_from_data(data)
-            out["momentum"][i] = p[0], p[1], L[2]
-            out["kinetic"][i] = data.kinetic_energy
-            out["guards"][i], out["outputs"][i] = kernel.guards, kernel.outputs
+        centroidal = np.empty((n, 9))
+        robot_pass = self._pass
+        self.kernel.series(
+            t, X, modes, robot_pass.observation, self._q, np.empty(self.robot.nv),
+            robot_pass.hg, robot_pass.com, out["tip"], out["tip_vel"], centroidal,
+            out["kinetic"], out["guards"], out["outputs"],
+        )  # fmt: skip
+        # Pinocchio's hg is taken at the centre of mass c with world axes; about the world
+        # origin L = L_G + c x p (dynamics.momentum_from_data, for every sample at once).
+        p, L_G, c = centroidal[:, :3], centroidal[:, 3:6], centroidal[:, 6:]
+        L = L_G + np.cross(c, p)
+        out["momentum"] = np.column_stack([p[:, 0], p[:, 1], L[:, 2]])
         return out
 
     def book_jumps(
