@@ -126,7 +126,7 @@ def test_relative_urdf_is_resolved_against_the_scenario_file(tmp_path):
 BAD_FILES = [
     # (TOML text, key named in the message, words of what is accepted)
     ("[objekt]\nmass = 1\n", "objekt", "expected one of"),
-    ("[object]\nmas = 1\n", "object.mas", "expected one of ['mass', 'inertia']"),
+    ("[object]\nmas = 1\n", "object.mas", "expected one of ['mass', 'inertia', 'twist0']"),
     ('[object]\nmass = "heavy"\n', "object.mass", "expected a number"),
     ("[object]\nmass = true\n", "object.mass", "expected a number"),
     ("[object]\nmass = -1.0\n", "object.mass", "expected a finite number > 0"),

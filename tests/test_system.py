@@ -17,6 +17,7 @@ import dataclasses
 import importlib.util
 import itertools
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -645,3 +646,48 @@ def test_the_books_powers_are_the_rhs_rates_to_the_dense_outputs_accuracy(monkey
     assert loose <= 1e-5, loose
     assert tight <= loose / 10, (loose, tight)
     print(f"power error: {loose:.2e} of the peak at the paper's tolerances, {tight:.2e} tighter")
+
+
+# --------------------------------------------------------------------------- a moving object
+
+TWIST0 = [0.02, -0.01, 0.05]  # m/s, m/s, rad/s: drifting and spinning as the grasp begins
+
+
+def test_an_object_drifting_and_spinning_at_t0_carries_its_momentum_into_the_run():
+    """At t = 0 the robot is at rest and the object moves with twist0, so the total momentum
+    is the object's: p = M_b v, L_z = I_b omega + M_b (c x v)_z about the world origin."""
+    scenario = load_scenario("paper", {"object.twist0": TWIST0})
+    result = simulate(scenario)
+    assert result.status == "ok" and result.t[-1] == scenario.trajectory.t_end
+    m, inertia = scenario.object.mass, scenario.object.inertia
+    c, (vx, vy, w) = result.obj[0, :2], TWIST0
+    expected = [m * vx, m * vy, inertia * w + m * (c[0] * vy - c[1] * vx)]
+    # the sampled momentum is Pinocchio's and the object's at t = 0: round-off of ~1 kg m/s
+    np.testing.assert_allclose(result.momentum[0], expected, rtol=0, atol=100 * EPS)
+
+
+def test_total_momentum_is_conserved_with_a_moving_object_in_units_of_the_tolerance():
+    """Robot plus object, no longer zero: its drift below 1e-8 of the larger of the initial
+    momentum and the largest the object carries at the default tolerances (measured 1.8e-9),
+    and 100 times tighter tolerances shrink it at least 10 times (measured 55 times)."""
+    scenario = load_scenario("paper", {"object.twist0": TWIST0})
+    loose = simulate(scenario).momentum_drift()
+    sv = scenario.solver
+    tight = simulate(
+        dataclasses.replace(
+            scenario, solver=dataclasses.replace(sv, rtol=sv.rtol / 100, atol=sv.atol / 100)
+        )
+    ).momentum_drift()
+    for key in ("linear_rel", "angular_rel"):
+        assert loose[key] <= 1e-8, (key, loose[key])
+        assert tight[key] <= loose[key] / 10, (key, loose[key], tight[key])
+
+
+@pytest.mark.parametrize(
+    "value, expected",
+    [([0.1, 0.2], "expected a list of 3 numbers"), ([0.1, "x", 0.0], "object.twist0[1]")],
+)
+def test_a_twist0_that_is_not_three_numbers_is_a_one_line_error(value, expected):
+    with pytest.raises(ffdock.FfdockError, match=re.escape(expected)) as info:
+        load_scenario("paper", {"object.twist0": value})
+    assert "\n" not in str(info.value)

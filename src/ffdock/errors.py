@@ -169,12 +169,19 @@ def check_fields(obj, rules: dict[str, dict]) -> None:
     """Validate every field of the dataclass ``obj`` with :func:`check_number`.
 
     ``rules`` maps a field name to :func:`check_number`'s keyword arguments
-    (e.g. :data:`POSITIVE`); a field without a rule need only be finite. The
+    (e.g. :data:`POSITIVE`); a field without a rule need only be finite; a field
+    whose default is a tuple is a vector of that many numbers, each checked. The
     message names the field as ``ClassName.field``.
     """
     prefix = type(obj).__name__
     for f in dataclasses.fields(obj):
-        check_number(f"{prefix}.{f.name}", getattr(obj, f.name), **rules.get(f.name, {}))
+        value = getattr(obj, f.name)
+        if isinstance(f.default, tuple):  # a vector of numbers: its size and each entry
+            arr = check_finite_array(f"{prefix}.{f.name}", value, (len(f.default),))
+            for i, entry in enumerate(arr):
+                check_number(f"{prefix}.{f.name}[{i}]", entry, **rules.get(f.name, {}))
+            continue
+        check_number(f"{prefix}.{f.name}", value, **rules.get(f.name, {}))
 
 
 def check_finite_array(where: str, value: Iterable[float], shape: tuple[int, ...]):

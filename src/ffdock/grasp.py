@@ -84,6 +84,10 @@ class ObjectParams:
     """Floating body mass M_b, kg (Table II, "Floating body mass")."""
     inertia: float = 1.0
     """Floating body inertia I_b about its centre of mass, kg m^2 (Table II, "Floating body inertia")."""
+    twist0: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """The body's motion when the grasp begins, ``[vx, vy, omega]``: its centre's velocity, m/s
+    (world), and its angular velocity, rad/s (the paper's object starts at rest). Its faces
+    still touch the tips at t = 0."""
 
     def __post_init__(self):
         check_fields(self, {"mass": POSITIVE, "inertia": POSITIVE})

@@ -181,10 +181,17 @@ class Result:
         return np.linalg.norm(self.tip - self.tip_ref, axis=-1)
 
     def momentum_drift(self) -> dict[str, float]:
-        """Largest change of total momentum, absolute and relative to what the object carried."""
+        """Largest change of total momentum, absolute and relative to the larger of the initial
+        total momentum and the largest the object carried."""
         d = np.abs(self.momentum - self.momentum[0])
-        p_scale = max(float(np.linalg.norm(self.momentum_object[:, :2], axis=1).max()), 1e-300)
-        l_scale = max(float(np.abs(self.momentum_object[:, 2]).max()), 1e-300)
+        p_scale = max(
+            float(np.linalg.norm(self.momentum[0, :2])),
+            float(np.linalg.norm(self.momentum_object[:, :2], axis=1).max()),
+            1e-300,
+        )
+        l_scale = max(
+            abs(float(self.momentum[0, 2])), float(np.abs(self.momentum_object[:, 2]).max()), 1e-300
+        )
         lin = float(np.linalg.norm(self.momentum[:, :2] - self.momentum[0, :2], axis=1).max())
         return {
             "linear_abs": lin,

@@ -347,6 +347,13 @@ def _expect_type(where: str, value: object, hint: object) -> object:
                 where, f"got {show(value)} of type {type(value).__name__}", "expected a string"
             )
         return value
+    if origin is tuple and typing.get_args(hint)[0] is float:
+        args = typing.get_args(hint)
+        n = None if args[-1] is Ellipsis else len(args)
+        if not isinstance(value, list | tuple) or (n is not None and len(value) != n):
+            size = "numbers" if n is None else f"{n} numbers"
+            raise ScenarioError(where, f"got {show(value)}", f"expected a list of {size}")
+        return tuple(_as_float(f"{where}[{i}]", v) for i, v in enumerate(value))
     if origin is tuple:
         item = typing.get_args(hint)[0]
         if not isinstance(value, list | tuple) or not all(

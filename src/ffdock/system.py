@@ -19,8 +19,8 @@ law and controller, then the object. The part's compiled kernels are composed by
 :class:`ffdock._system.DockingKernel`, which runs the right-hand side.
 
 The grasp geometry at ``t = 0`` (MODEL.md section 2, for any number of arms):
-the object is at rest, centred at the centroid of the tips, its x-axis along
-the outward normal of the first arm's face; each arm presses a flat face whose
+the object (at rest, or moving with ``[object] twist0``) is centred at the centroid
+of the tips, its x-axis along the outward normal of the first arm's face; each arm presses a flat face whose
 outward normal points from the centre to that arm's tip and whose plane passes
 through the tip, so that every tip touches its face with zero force. Each
 arm's grasp normal (``P = n n^T`` of the controller) and squeeze direction is
@@ -268,12 +268,14 @@ class DockingSystem:
         )
 
     def initial_state(self) -> np.ndarray:
-        """State at t = 0: everything at rest, the object where the grasp geometry puts it."""
+        """State at t = 0: the robot at rest, the object where the grasp geometry puts it,
+        moving with its ``twist0`` (at rest by default)."""
         x = np.zeros(self.size)
         robot = self.part("robot").states
         x[robot.start : robot.start + self.robot.nv] = dy.minimal_coordinates(self.robot, self.q0)
         obj = self.part("object").states
         x[obj.start : obj.start + 3] = self.obj0
+        x[obj.start + 3 : obj.start + 6] = self.scenario.object.twist0
         return x
 
     def initial_mode(self, x: np.ndarray) -> np.ndarray:
