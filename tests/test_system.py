@@ -89,7 +89,7 @@ def oracle_rhs(system, t, x, mode):
     pose, twist = x[obj : obj + 3], x[obj + 3 : obj + 6]
     dx = np.zeros(system.size)
     # Contacts: the tips against their faces (MODEL.md section 2), forces on the tips.
-    forces, gammas, arms = [], [], []
+    forces, gammas, arms, corrections = [], [], [], []
     for k in range(n):
         face = system.faces[k]
         nrm = rot(pose[2]) @ np.array(face.normal)  # outward normal, world
@@ -109,11 +109,24 @@ def oracle_rhs(system, t, x, mode):
             dx[sensor.states.start] = (F - F_s) / sc.sensor.tau
         else:
             F_s = F
-        # Eqs 14-15, the paper's force-limit law, on the sensed force.
         fl, lim = sc.force_limit, system.part("force_limit", k)
         Y, swi = x[lim.states.start], mode[lim.modes.start]
-        gammas.append(1.0 - swi * (fl.K_ini + fl.K_GP * (F_s - fl.F_lim) + fl.K_GI * Y))
-        dx[lim.states.start] = swi * (-(fl.K_tau / fl.R_tau) * Y + (F_s - fl.F_lim))
+        if fl.law == "force_tracking":
+            # v_corr = c V tanh((F_d - F_s) / (R_A V)) along the grasp normal, T_s c_dot = 1 - c;
+            # a_corr its rate with the sensed force's rate the sensor knows: (F - F_s) / tau
+            # with a lag, 0 for the ideal sensor. gamma = 1.
+            V, c = fl.v_max, x[lim.states.start]
+            th = math.tanh((fl.F_d - F_s) / (fl.R_A * V))
+            c_dot = (1.0 - c) / fl.T_s
+            known_rate = (F - F_s) / sc.sensor.tau if sc.sensor.tau > 0 else 0.0
+            gammas.append(1.0)
+            corrections.append((c * V * th, c_dot * V * th - c * (1 - th**2) * known_rate / fl.R_A))
+            dx[lim.states.start] = c_dot
+        else:
+            # Eqs 14-15, the paper's force-limit law, on the sensed force.
+            gammas.append(1.0 - swi * (fl.K_ini + fl.K_GP * (F_s - fl.F_lim) + fl.K_GI * Y))
+            corrections.append((0.0, 0.0))
+            dx[lim.states.start] = swi * (-(fl.K_tau / fl.R_tau) * Y + (F_s - fl.F_lim))
         # The contact's book: its dissipation (F - dV_n/d delta) delta_dot + R_p s_dot^2.
         if active:
             spring = (
@@ -134,6 +147,9 @@ def oracle_rhs(system, t, x, mode):
         c_, s_ = math.cos(w_ * tau), math.sin(w_ * tau)
         v_ref = [tr.R * np.array([c_, s_])] * n
         a_ref = [tr.R * w_ * np.array([-s_, c_])] * n
+    # The force-limit law's correction of each reference, along the arm's grasp normal.
+    v_ref = [v_ref[k] + corrections[k][0] * system.squeeze[k] for k in range(n)]
+    a_ref = [a_ref[k] + corrections[k][1] * system.squeeze[k] for k in range(n)]
     # The closed loop: unknowns [v_dot, q_f_ddot (each arm), nu = -mu u (each arm)].
     ct, fd = sc.controller, sc.foundation
     MF = np.diag([fd.M_f, fd.M_f, fd.I_f])
@@ -203,7 +219,16 @@ def oracle_rhs(system, t, x, mode):
         lim, sensor = system.part("force_limit", k), system.part("sensor", k)
         F_s_dot = (F - F_s) / sc.sensor.tau if sc.sensor.tau > 0 else F_dot
         fl = sc.force_limit
-        gamma_dot = -swi * (fl.K_GP * F_s_dot + fl.K_GI * dx[lim.states.start])
+        if fl.law == "force_tracking":
+            # the correction's true rate, with the sensed force's true rate
+            V, c = fl.v_max, x[lim.states.start]
+            th = math.tanh((fl.F_d - F_s) / (fl.R_A * V))
+            gamma_dot = 0.0
+            v_corr_dot = dx[lim.states.start] * V * th - c * (1 - th**2) * F_s_dot / fl.R_A
+        else:
+            gamma_dot = -swi * (fl.K_GP * F_s_dot + fl.K_GI * dx[lim.states.start])
+            v_corr_dot = 0.0
+        a_corr = corrections[k][1]
         off = system.part("controller", k).states.start
         q_f, q_f_dot = x[off : off + 3], x[off + 3 : off + 6]
         rho = rot(q_f[2] - x[2]) @ (tips[k] - base)
@@ -216,7 +241,8 @@ def oracle_rhs(system, t, x, mode):
             u @ ((J[k] * scale) @ v),  # out through the measurement port, u . v_m
             ct.beta * u @ v_tf,  # into the foundation by its drive
             g1 * (u @ n_k) * (n_k @ v_tf),  # out of the error's junction by the feedback
-            ct.M_c * (n_k @ e[k]) * gamma_dot * (n_k @ v_tf),  # the law's, into M_c
+            # the law's, into M_c: gamma's rate, and the correction's true rate beyond a_corr
+            ct.M_c * (n_k @ e[k]) * (gamma_dot * (n_k @ v_tf) + v_corr_dot - a_corr),
             ct.R_c * e[k] @ e[k],
             fd.R_f * q_f_dot @ q_f_dot,
         ]
@@ -254,6 +280,14 @@ SCENARIOS = {
     "no_foundation_drive": {"controller.beta": 0.0},
     "hunt_crossley": {"contact.law": "hunt_crossley", "contact.K": 900.0, "contact.n": 1.3},
     "lagging_sensor": {"sensor.tau": 0.002},
+    # The force-tracking law corrects the reference (v_corr, a_corr) and books what the
+    # closed loop neglected; with an ideal sensor and with a lagging one, on a stiff gripper.
+    "force_tracking": {"force_limit.law": "force_tracking", "contact.K_g": 1e4},
+    "force_tracking_lagging_sensor": {
+        "force_limit.law": "force_tracking",
+        "contact.K_g": 1e4,
+        "sensor.tau": 0.002,
+    },
 }
 
 
