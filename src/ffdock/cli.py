@@ -6,13 +6,23 @@ grasp and docking manoeuvre and writes its data, figures and replay;
 runs the Cartesian product of the values, one process per run, and writes
 ``sweep.csv``, ``sweep.json``, the docking force band against each key and, over exactly
 two keys, their map;
-``ffdock model [URDF]`` prints a robot's summary.
+``ffdock plot DIR [--out OUT]`` draws every figure (and the replay) of a run that
+``ffdock dock`` saved in ``DIR``, without simulating;
+``ffdock show [SCENARIO] [--set KEY=VALUE ...]`` prints the resolved scenario as TOML,
+every key with its value and unit (``ffdock dock`` reads it back as the same run);
+``ffdock model [URDF]`` prints a robot's summary; ``ffdock --version`` the version.
+
+Output directories (``--out``) are ffdock's own (:func:`ffdock.io.output_directory`):
+one that holds files ffdock did not write is refused; a run writes everything beside
+it and then replaces its contents in one step, so that it holds one whole run
+whenever the process is stopped.
 
 Exit codes: 0 success, 2 a user error (one line on stderr,
 ``ffdock: error: <file or key>: <what is wrong>; <what is accepted>``, nothing
 written), 3 a simulation that failed part-way (what was computed is written,
-with ``"status": "failed"`` in ``summary.json``; for a sweep: some run failed,
-every row is written), 130 interrupted (files already written are complete).
+with ``"status": "failed"`` in ``summary.json`` and ``trajectory.npz``; for a sweep:
+some run failed, every row is written), 130 interrupted (during the simulation: the
+partial run is written; while writing: the output directory is left as it was).
 """
 
 from __future__ import annotations
@@ -21,13 +31,12 @@ import argparse
 import contextlib
 import os
 import re
-import signal
 import sys
-import threading
 import tomllib
 from pathlib import Path
 
 from ._data import BUILTIN
+from ._version import __version__
 from .errors import (
     FfdockError,
     InputError,
@@ -73,6 +82,7 @@ def _parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="ffdock", description="Free-floating dual-arm space robot: grasp and dock."
     )
+    parser.add_argument("--version", action="version", version=f"ffdock {__version__}")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
     dock = sub.add_parser("dock", help="run the grasp and docking manoeuvre")
     dock.add_argument(
@@ -82,16 +92,13 @@ def _parser() -> argparse.ArgumentParser:
         help=f"scenario TOML file, or a shipped one: {', '.join(BUILTIN)} (default: paper)",
     )
     dock.add_argument(
-        "--out", default="results", type=Path, help="output directory (default: results)"
+        "--out",
+        default=None,
+        type=Path,
+        metavar="DIR",
+        help="output directory, ffdock's own (default: results/<scenario name>)",
     )
-    dock.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario value, e.g. --set object.mass=50 (repeatable)",
-    )
+    _add_set(dock)
     dock.add_argument("--no-plots", action="store_true", help="do not write the figures")
     html = dock.add_mutually_exclusive_group()
     html.add_argument(
@@ -109,7 +116,37 @@ def _parser() -> argparse.ArgumentParser:
     dock.add_argument(
         "--speed", type=float, default=1.0, help="replay speed factor for --viz (default 1)"
     )
-    dock.add_argument("--quiet", action="store_true", help="no progress bar")
+    dock.add_argument("--quiet", action="store_true", help="no progress bars")
+    plot = sub.add_parser(
+        "plot",
+        help="draw the figures of a saved run",
+        description=(
+            "Draw every figure of the run that `ffdock dock` saved in DIR (its trajectory.npz), "
+            "and its replay when meshcat is installed, into DIR or OUT, without simulating."
+        ),
+    )
+    plot.add_argument("dir", type=Path, metavar="DIR", help="a directory `ffdock dock` wrote")
+    plot.add_argument(
+        "--out", type=Path, default=None, metavar="OUT", help="where to draw (default: DIR)"
+    )
+    plot.add_argument("--no-html", action="store_true", help="do not write the 3-D replay")
+    plot.add_argument("--quiet", action="store_true", help="no progress bar")
+    show_cmd = sub.add_parser(
+        "show",
+        help="print a scenario, resolved, as TOML",
+        description=(
+            "Print SCENARIO with --set applied as a TOML document: every key with its value "
+            "(defaults and the chosen laws' parameters included) and, in a comment, what it "
+            "is and its unit. `ffdock dock` reads that document back as the same run."
+        ),
+    )
+    show_cmd.add_argument(
+        "scenario",
+        nargs="?",
+        default="paper",
+        help=f"scenario TOML file, or a shipped one: {', '.join(BUILTIN)} (default: paper)",
+    )
+    _add_set(show_cmd)
     sweep = sub.add_parser(
         "sweep",
         help="run a scenario for every combination of values, in parallel",
@@ -143,19 +180,27 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="set a scenario value for every run, e.g. --set contact.K_g=1000 (repeatable)",
     )
-    sweep.add_argument(
+    where = sweep.add_mutually_exclusive_group()
+    where.add_argument(
         "--jobs",
         type=int,
         default=None,
         metavar="N",
-        help=f"worker processes (default: the number of CPUs, {os.cpu_count()})",
+        help=f"local worker processes (default: the number of CPUs, {os.cpu_count()})",
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="send the runs to the Dask cluster of this scheduler, e.g. tcp://host:8786 "
+        "(needs `pip install 'ffdock[cluster]'`; its workers need ffdock and the scenario file)",
     )
     sweep.add_argument(
         "--out",
         default=Path("results/sweep"),
         type=Path,
         metavar="DIR",
-        help="output directory (default: results/sweep)",
+        help="output directory, ffdock's own, written when the sweep ends (default: results/sweep)",
     )
     sweep.add_argument(
         "--band",
@@ -170,6 +215,18 @@ def _parser() -> argparse.ArgumentParser:
         "urdf", nargs="?", default=None, help="URDF file (default: the paper's robot)"
     )
     return parser
+
+
+def _add_set(parser) -> None:
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value, e.g. --set object.mass=50 or "
+        "--set initial.joints_deg.right_elbow=40 (repeatable; `ffdock show` lists the keys)",
+    )
 
 
 def _meshcat_available() -> bool:
@@ -195,6 +252,14 @@ def _print_summary(summary: dict, out: Path) -> None:
             if err is not None:
                 rows.append((f"max tracking error, {phase}, {name}", f"{1000 * err:.2f} mm"))
     rows.append(("base rotation at end", f"{summary['base_rotation_end_deg']:.4f} deg"))
+    if summary["base_rotation_peak_t"] is not None:
+        rows.append(
+            (
+                "peak base rotation",
+                f"{summary['base_rotation_peak_deg']:.4f} deg at "
+                f"{summary['base_rotation_peak_t']:.3f} s",
+            )
+        )
     drift = summary["momentum_drift"]
     if drift:
         rows.append(
@@ -253,22 +318,6 @@ def _check_out(out: Path) -> None:
         )
 
 
-@contextlib.contextmanager
-def _sigint_deferred():
-    """Hold Ctrl-C (SIGINT) until the block is done, then raise KeyboardInterrupt."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    if caught:
-        raise KeyboardInterrupt
-
-
 def _check_system(factory, scenario, where: str) -> None:
     """Build the system once, before writing anything: the robot and the initial configuration.
 
@@ -296,22 +345,126 @@ def _overrides(texts: list[str]) -> dict:
     return out
 
 
+class _Interrupted(Exception):
+    """Ctrl-C, with what it left behind, worded for the user."""
+
+
+def _default_out(name: str) -> Path:
+    """``results/<scenario name>``, the name made a file name."""
+    safe = re.sub(r"[^A-Za-z0-9_.-]", "_", name).strip(".") or "run"
+    return Path("results") / safe
+
+
+class _Writing:
+    """The progress of writing a run's files (a bar on stderr when it is a terminal)."""
+
+    def __init__(self, label: str, quiet: bool):
+        self.bar = None
+        if not quiet:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                desc=f"ffdock {label}: writing",
+                unit="file",
+                bar_format="{desc} {postfix} [{n} done, {elapsed}]",
+                file=sys.stderr,
+                disable=None,
+            )
+
+    def __call__(self, name: str) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix_str(name, refresh=False)
+            self.bar.update(1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _write_run(
+    result,
+    out: Path,
+    *,
+    label: str,
+    quiet: bool,
+    data: bool,
+    plots: bool,
+    html: bool,
+    keep: Path | None = None,
+) -> None:
+    """Write a run into ``out`` as one step (:func:`ffdock.io.output_directory`).
+
+    ``data``: its data files (:meth:`~ffdock.result.Result.save`); ``plots``: its figures;
+    ``html``: ``replay.html``; ``keep``: a directory whose files are carried over first.
+    Ctrl-C meanwhile leaves ``out`` as it was.
+    """
+    from .io import MARKER, output_directory
+
+    existed = out.exists()
+    progress = _Writing(label, quiet)
+    try:
+        with output_directory(out) as dest:
+            if keep is not None:
+                for path in keep.iterdir():
+                    if path.is_file() and path.name != MARKER:
+                        _link_or_copy(path, dest / path.name)
+            if data:
+                result.save(dest)
+                progress("trajectory.csv, energy.csv, trajectory.npz, summary.json")
+            if plots:
+                from .plots import plot_all
+
+                plot_all(result, dest, progress=progress)
+            if html and result.t.size > 1:
+                from .viz import write_html
+
+                write_html(result, dest / "replay.html")
+                progress("replay.html")
+    except KeyboardInterrupt:
+        left = f"{out} is as it was" if existed else "nothing is written"
+        raise _Interrupted(f"interrupted while writing; {left}") from None
+    finally:
+        progress.close()
+
+
+def _link_or_copy(src: Path, dst: Path) -> None:
+    import shutil
+
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copy2(src, dst)
+
+
 def _dock(args) -> int:
+    from .io import check_owned
     from .scenario import load_scenario
     from .simulate import simulate
     from .system import DockingSystem
 
     if not args.speed > 0:
         raise InputError("--speed", f"got {args.speed!r}", "expected a number > 0")
-    _check_out(args.out)
+    if args.out is not None:
+        _check_out(args.out)
+        check_owned(args.out)
     overrides = _overrides(args.overrides)
     scenario = load_scenario(args.scenario, overrides)
+    out = args.out
+    if out is None:
+        out = _default_out(scenario.name)
+        _check_out(out)
+        check_owned(out)
     _check_system(DockingSystem, scenario, args.scenario)
-    html = args.html
+    html, html_inside = args.html, False
     if html is not None:
         _check_out(html.parent)  # created if missing, like --out
-    if html is None and not args.no_html and _meshcat_available():
-        html = args.out / "replay.html"
+        html_inside = html.absolute().parent == out.absolute()
+        if html_inside and html.name != "replay.html":
+            raise InputError(
+                "--html", f"{html} is inside --out", "expected DIR/replay.html or a file elsewhere"
+            )
+    elif not args.no_html and _meshcat_available():
+        html, html_inside = out / "replay.html", True
     if (html is not None or args.viz) and not _meshcat_available():
         raise InputError(
             "meshcat", "is not installed", "expected `pip install 'ffdock[viz]'` for --html/--viz"
@@ -338,29 +491,52 @@ def _dock(args) -> int:
         result = simulate(scenario, progress=progress)
     except SimulationError as exc:
         result = exc.partial
-        print(f"ffdock: error: {exc}; the partial run is written to {args.out}", file=sys.stderr)
+        print(f"ffdock: error: {exc}; the partial run is written to {out}", file=sys.stderr)
         status = EXIT_INTERRUPTED if isinstance(exc, SimulationInterrupted) else EXIT_FAILED
     finally:
         if bar is not None:
             bar.close()
-    with _sigint_deferred():  # the run is paid for: its data is written whole, then Ctrl-C
-        # An old summary must not sit beside new data, whatever happens next.
-        (args.out / "summary.json").unlink(missing_ok=True)
-        result.save(args.out)
-    if not args.no_plots:
-        from .plots import plot_all
-
-        plot_all(result, args.out)
-    if html is not None and result.t.size > 1:
+    _write_run(
+        result, out, label=scenario.name, quiet=args.quiet, data=True,
+        plots=not args.no_plots, html=html is not None and html_inside,
+    )  # fmt: skip
+    if html is not None and not html_inside and result.t.size > 1:
         from .viz import write_html
 
         write_html(result, html)
-    _print_summary(result.summary(), args.out)
+    _print_summary(result.summary(), out)
     if args.viz and result.t.size > 1:
         from .viz import play
 
         play(result, speed=args.speed)
     return status
+
+
+def _plot(args) -> int:
+    from .result import Result
+
+    out = args.dir if args.out is None else args.out
+    _check_out(out)
+    same = out.absolute() == args.dir.absolute()
+    from .io import check_owned
+
+    check_owned(out)
+    result = Result.load(args.dir)
+    html = not args.no_html and _meshcat_available()
+    _write_run(
+        result, out, label=result.scenario.name, quiet=args.quiet, data=False, plots=True,
+        html=html, keep=args.dir if same else None,
+    )  # fmt: skip
+    print(f"  outputs  {out}")
+    return 0
+
+
+def _show(args) -> int:
+    from .scenario import load_scenario, scenario_to_toml
+
+    scenario = load_scenario(args.scenario, _overrides(args.overrides))
+    sys.stdout.write(scenario_to_toml(scenario))
+    return 0
 
 
 def _band(text: str) -> tuple[float, float]:
@@ -447,10 +623,39 @@ def parse_vary(text: str) -> tuple[str, list]:
     return key, [_toml_value(item) for item in items]
 
 
+@contextlib.contextmanager
+def _executor(address: str | None):
+    """The Dask cluster's executor at ``address``, or None (the local process pool)."""
+    if address is None:
+        yield None
+        return
+    try:
+        from distributed import Client
+    except ImportError:
+        raise InputError(
+            "--scheduler", "needs dask.distributed, which is not installed",
+            "expected `pip install 'ffdock[cluster]'`",
+        ) from None  # fmt: skip
+    try:
+        client = Client(address, timeout=30)
+    except (OSError, ValueError, TypeError) as exc:
+        raise InputError(
+            "--scheduler",
+            f"cannot reach {show(address)} ({type(exc).__name__}: {exc})",
+            "expected the address of a running Dask scheduler, e.g. tcp://host:8786",
+        ) from None
+    try:
+        yield client.get_executor()
+    finally:
+        client.close()
+
+
 def _sweep(args) -> int:
+    from .io import check_owned, output_directory
     from .sweep import sweep
 
     _check_out(args.out)
+    check_owned(args.out)
     vary = {}
     for text in args.vary:
         key, values = parse_vary(text)
@@ -458,16 +663,25 @@ def _sweep(args) -> int:
             raise InputError(f"--vary {key}", "is given twice", "expected each key once")
         vary[key] = values
     jobs = (os.cpu_count() or 1) if args.jobs is None else args.jobs
-    result = sweep(
-        args.scenario,
-        vary,
-        overrides=_overrides(args.overrides),
-        jobs=jobs,
-        progress=False if args.quiet else None,
-        out=args.out,
-        band=_band(args.band),
-        plots=not args.no_plots,
-    )
+    overrides, band = _overrides(args.overrides), _band(args.band)
+    interrupted = False
+    with _executor(args.scheduler) as executor, output_directory(args.out) as dest:
+        try:
+            result = sweep(
+                args.scenario,
+                vary,
+                overrides=overrides,
+                executor=executor,
+                jobs=jobs,
+                progress=False if args.quiet else None,
+                out=dest,
+                band=band,
+                plots=not args.no_plots,
+            )
+        except KeyboardInterrupt:
+            interrupted = True  # the rows finished are written (the others "interrupted")
+    if interrupted:
+        raise KeyboardInterrupt
     _print_sweep(result, args.out)
     failed = [r for r in result.rows if r["status"] != "ok"]
     if failed:
@@ -494,7 +708,7 @@ def _model(args) -> int:
     return 0
 
 
-COMMANDS = {"dock": _dock, "sweep": _sweep, "model": _model}
+COMMANDS = {"dock": _dock, "plot": _plot, "show": _show, "sweep": _sweep, "model": _model}
 
 
 def _error(message: str) -> None:
@@ -522,6 +736,9 @@ def main(argv: list[str] | None = None) -> int:
     except FfdockError as exc:
         _error(str(exc))
         return EXIT_FAILED
+    except _Interrupted as exc:
+        print(f"ffdock: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except KeyboardInterrupt:
         print("ffdock: interrupted; files already written are complete", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -285,8 +285,11 @@ def load_robot(
     tip_frames, arm_dofs = [], []
     for tip in tips:
         if not model.existFrame(tip):
+            links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
             raise ModelError(
-                str(path), f"has no frame named {tip!r}", f"expected the tip frames {list(tips)}"
+                str(path),
+                f"has no frame named {tip!r}",
+                f"expected one of its links {links} (its leaves, the default tips: {list(leaves)})",
             )
         fid = model.getFrameId(tip)
         chain = [j for j in model.supports[model.frames[fid].parentJoint] if j >= 2]

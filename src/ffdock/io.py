@@ -1,12 +1,59 @@
-"""Atomic file output: a reader never sees a half-written file that looks complete."""
+"""File output: atomic files, and output directories that hold one whole run.
+
+A file is written to a temporary file beside it and renamed over it
+(:func:`atomic_write_bytes`): a reader never sees a half-written file.
+
+A directory that ffdock writes into holds a marker, ``.ffdock`` (JSON: the version
+and the names of the files ffdock wrote there, :func:`mark`). :func:`output_directory`
+owns such a directory ``D`` for one run:
+
+- an existing ``D`` holding a file that its marker does not list (or any file, if it
+  has no marker) is refused with an :class:`~ffdock.errors.InputError`, before
+  anything is written: ``--out .`` in a working directory loses nothing;
+- the run writes everything into a new temporary directory beside ``D``
+  (``.<D's name>.ffdock-new-<pid>-<random>``) and, once everything is written,
+  exchanges it with ``D`` in one step (Linux ``renameat2(..., RENAME_EXCHANGE)``), then
+  removes the previous run's files. Whenever the process is killed, ``D`` holds either
+  the previous run's complete outputs or the new run's.
+- Where the exchange is not available (another system, or a file system that refuses
+  it), ``D`` is renamed to ``.<D's name>.ffdock-old-<pid>-<random>`` and the new
+  directory to ``D``: two renames, between which ``D`` does not exist. A process killed
+  in that window leaves the previous run complete under the ``-old-`` name, and the
+  next run puts it back as ``D`` before it starts.
+- Each run first removes what a killed run left beside ``D`` (the temporary
+  directories of processes that no longer exist).
+"""
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import ctypes.util
+import errno
+import json
 import os
+import re
+import secrets
+import shutil
 import tempfile
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-__all__ = ["atomic_write_bytes", "atomic_write_text"]
+from ._version import __version__
+from .errors import InputError, show
+
+__all__ = [
+    "MARKER",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "check_owned",
+    "exchange",
+    "mark",
+    "output_directory",
+]
+
+#: The marker file of a directory that ffdock wrote.
+MARKER = ".ffdock"
 
 
 def atomic_write_bytes(path: str | Path, payload: bytes) -> Path:
@@ -40,3 +87,206 @@ def _umask() -> int:
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """:func:`atomic_write_bytes` for UTF-8 text."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+# --------------------------------------------------------------------------- the marker
+
+
+def _marked(directory: Path) -> list[str] | None:
+    """The files the marker of ``directory`` lists, or None if it has no (readable) marker."""
+    try:
+        data = json.loads((directory / MARKER).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    files = data.get("files") if isinstance(data, dict) else None
+    return [f for f in files if isinstance(f, str)] if isinstance(files, list) else None
+
+
+def mark(directory: str | Path, names: Iterable[str]) -> Path:
+    """Record in ``directory``'s marker that ffdock writes the files ``names`` there.
+
+    The names are added to those already listed; the marker is written before the
+    files it names (atomically), so a file ffdock wrote is never unlisted.
+    """
+    directory = Path(directory)
+    listed = _marked(directory) or []
+    files = sorted({*listed, *names})
+    if files == sorted(listed) and (directory / MARKER).is_file():
+        return directory / MARKER
+    text = json.dumps({"written_by": "ffdock", "version": __version__, "files": files}, indent=1)
+    return atomic_write_text(directory / MARKER, text + "\n")
+
+
+def check_owned(directory: str | Path, where: str = "--out") -> None:
+    """Refuse a directory that holds files ffdock did not write there.
+
+    Accepted: a path that does not exist, an empty directory, or one whose marker
+    lists every file in it.
+
+    Raises
+    ------
+    InputError
+        ``"<where>: <dir> holds '<name>', which ffdock did not write; expected ..."``.
+    """
+    directory = Path(directory)
+    accepted = (
+        "expected a new or empty directory, or one that ffdock wrote (its .ffdock lists its files)"
+    )
+    try:
+        if not directory.exists():
+            return
+        if not directory.is_dir():
+            raise InputError(where, f"{directory} is not a directory", "expected a directory")
+        here = Path.cwd().resolve()
+        if directory.resolve() in (here, *here.parents) and any(directory.iterdir()):
+            raise InputError(where, f"{directory} is the working directory or holds it", accepted)
+        names = sorted(p.name for p in directory.iterdir())
+    except OSError as exc:
+        raise InputError(where, f"{show(str(directory))} is not usable ({exc})", accepted) from None
+    if not names:
+        return
+    listed = _marked(directory)
+    if listed is None:
+        raise InputError(
+            where,
+            f"{directory} holds {show(names[0])}"
+            + (f" and {len(names) - 1} more" if len(names) > 1 else "")
+            + " and no .ffdock marker: ffdock did not write it",
+            accepted,
+        )
+    foreign = [n for n in names if n != MARKER and n not in listed]
+    if foreign:
+        raise InputError(
+            where,
+            f"{directory} holds {show(foreign[0])}"
+            + (f" and {len(foreign) - 1} more" if len(foreign) > 1 else "")
+            + ", which ffdock did not write",
+            accepted,
+        )
+
+
+# --------------------------------------------------------------------------- the exchange
+
+_RENAME_EXCHANGE = 2  # linux/fs.h
+_AT_FDCWD = -100
+
+
+def _renameat2():
+    """libc's ``renameat2``, or None where there is none (not Linux, an old libc)."""
+    name = ctypes.util.find_library("c")
+    try:
+        libc = ctypes.CDLL(name, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError, TypeError):
+        return None
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    fn.restype = ctypes.c_int
+    return fn
+
+
+def exchange(a: str | Path, b: str | Path) -> bool:
+    """Exchange the two existing paths ``a`` and ``b`` in one atomic step.
+
+    Returns False, having changed nothing, where the system or the file system
+    offers no such step (then :func:`output_directory` uses two renames).
+    """
+    fn = _renameat2()
+    if fn is None:
+        return False
+    if fn(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EOPNOTSUPP):
+        return False
+    raise OSError(err, os.strerror(err), os.fspath(a), None, os.fspath(b))
+
+
+def _leftover(directory: Path) -> re.Pattern:
+    return re.compile(rf"\.{re.escape(directory.name)}\.ffdock-(new|old)-(\d+)-[0-9a-f]+")
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _clean_leftovers(directory: Path) -> None:
+    """Remove what killed runs left beside ``directory``; put back a previous run caught between
+    the two renames of the fallback."""
+    pattern = _leftover(directory)
+    found = []
+    for path in directory.parent.iterdir():
+        m = pattern.fullmatch(path.name)
+        if m and not _alive(int(m[2])):
+            found.append((m[1], path))
+    olds = [path for kind, path in found if kind == "old"]
+    if olds and not directory.exists():
+        os.rename(olds[0], directory)
+        olds = olds[1:]
+    for kind, path in found:
+        if kind == "new" or path in olds:
+            shutil.rmtree(path, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def output_directory(directory: str | Path, *, where: str = "--out") -> Iterator[Path]:
+    """Own ``directory`` for one run (module docstring): yield an empty directory to write into.
+
+    On leaving the block normally, everything written there replaces ``directory``'s
+    contents in one step (the files listed in the marker, which is written last);
+    on an exception (Ctrl-C included) it is removed and ``directory`` is left as it was.
+
+    Raises
+    ------
+    InputError
+        ``directory`` holds files ffdock did not write (:func:`check_owned`), or its
+        parent cannot be written.
+    """
+    directory = Path(directory)
+    check_owned(directory, where)
+    parent = directory.absolute().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        directory = parent / directory.absolute().name
+        _clean_leftovers(directory)
+        tag = f"{os.getpid()}-{secrets.token_hex(4)}"
+        new = parent / f".{directory.name}.ffdock-new-{tag}"
+        new.mkdir()
+    except OSError as exc:
+        raise InputError(
+            where, f"cannot write beside {directory} ({exc})", "expected a writable place"
+        ) from None
+    try:
+        yield new
+        os.chmod(new, 0o777 & ~_umask())  # a directory's normal mode, as mkdir gives
+        mark(new, [p.name for p in new.iterdir() if p.name != MARKER])
+        _fsync_dir(new)
+        if not directory.exists():
+            os.rename(new, directory)
+        elif exchange(new, directory):
+            shutil.rmtree(new, ignore_errors=True)  # now the previous run's
+        else:
+            old = parent / f".{directory.name}.ffdock-old-{tag}"
+            os.rename(directory, old)
+            os.rename(new, directory)  # between the two renames, `directory` does not exist
+            shutil.rmtree(old, ignore_errors=True)
+        _fsync_dir(parent)
+    finally:
+        if new.exists():
+            shutil.rmtree(new, ignore_errors=True)
+
+
+def _fsync_dir(path: Path) -> None:
+    with contextlib.suppress(OSError):
+        fd = os.open(path, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)

@@ -319,12 +319,20 @@ def figures(result) -> dict[str, Callable]:
     return dict(sorted(makers.items())) | FIGURES
 
 
-def plot_all(result, directory: str | Path) -> list[Path]:
-    """Write every figure of :func:`figures` for ``result`` into ``directory``; return the paths."""
+def plot_all(result, directory: str | Path, *, progress=None) -> list[Path]:
+    """Write every figure of :func:`figures` for ``result`` into ``directory``; return the paths.
+
+    ``progress(name)``, if given, is called with each figure's file name once it is written.
+    """
     directory = Path(directory)
     if result.t.size < 2:
         return []
-    return [_save(make(result), directory / name) for name, make in figures(result).items()]
+    paths = []
+    for name, make in figures(result).items():
+        paths.append(_save(make(result), directory / name))
+        if progress is not None:
+            progress(name)
+    return paths
 
 
 # --------------------------------------------------------------------------- sweeps

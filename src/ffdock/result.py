@@ -33,6 +33,7 @@ per-arm figures of :meth:`Result.summary` follow the arms and their labels.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import math
@@ -43,10 +44,12 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._version import __version__
+from .errors import InputError, InstallError, show
 from .grasp import Face, object_kinetic_energy, object_momentum
 from .impedance import ARM_BOOKS, ARM_STORED
-from .io import atomic_write_bytes, atomic_write_text
-from .scenario import Scenario, scenario_to_dict
+from .io import atomic_write_bytes, atomic_write_text, mark
+from .scenario import Scenario, scenario_from_dict, scenario_to_dict
 from .system import PHASES, DockingSystem
 
 __all__ = ["DOMAINS", "SERIES", "Event", "Result", "collect", "csv_columns", "energy_columns"]
@@ -216,6 +219,17 @@ class Result:
             "peak_actuator_power_W": peak,
         }
 
+    def peak_base_rotation(self) -> tuple[float, float | None]:
+        """The base's largest rotation from its initial angle (rad, signed) and when (s).
+
+        ``(0.0, None)`` for a run without samples.
+        """
+        if not self.t.size:
+            return 0.0, None
+        turn = self.base[:, 2] - self.base[0, 2]
+        i = int(np.argmax(np.abs(turn)))
+        return float(turn[i]), float(self.t[i])
+
     def first_time_at_F_lim(self) -> dict[str, float | None]:
         """When each arm's normal force first reached F_lim, s (None: never).
 
@@ -252,6 +266,7 @@ class Result:
         }
         kinds = {e.kind for e in self.events}
         turn = float(self.base[-1, 2] - self.base[0, 2]) if self.t.size else 0.0
+        peak, t_peak = self.peak_base_rotation()
         return {
             "scenario": self.scenario.name,
             "status": self.status,
@@ -264,6 +279,9 @@ class Result:
             "max_tracking_error": tracking,
             "base_rotation_end_rad": turn,
             "base_rotation_end_deg": math.degrees(turn),
+            "base_rotation_peak_rad": peak,
+            "base_rotation_peak_deg": math.degrees(peak),
+            "base_rotation_peak_t": t_peak,
             "momentum_drift": self.momentum_drift() if self.t.size else None,
             "energy_residual": self.energy_residual() if self.t.size else None,
             "energy": self.energy_summary() if self.t.size else None,
@@ -276,9 +294,13 @@ class Result:
         }
 
     def save(self, directory: str | Path) -> dict[str, Path]:
-        """Write ``trajectory.csv``, ``energy.csv``, ``trajectory.npz`` and ``summary.json`` atomically.
+        """Write ``trajectory.csv``, ``energy.csv``, ``trajectory.npz`` and ``summary.json``.
 
-        Returns the paths written, by name.
+        Each file is written atomically (a reader never sees a half-written one), and
+        the directory is marked as ffdock's (:func:`ffdock.io.mark`). ``trajectory.npz``
+        holds every array of the run and, as ``meta`` (a JSON text), the rest: the
+        scenario, the arms, the faces, the events, the status, so that
+        :meth:`Result.load` gives back this result. Returns the paths written, by name.
         """
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
@@ -290,6 +312,7 @@ class Result:
             "npz": directory / "trajectory.npz",
             "summary": directory / "summary.json",
         }
+        mark(directory, [p.name for p in paths.values()])
         atomic_write_text(
             paths["csv"], _csv_text({name: get(self) for name, get in columns}, self.t.size)
         )
@@ -299,9 +322,13 @@ class Result:
         )
         npz = io.BytesIO()
         arrays = {name: getattr(self, name) for name in SERIES}
+        books = {**self.series, **self.energy, **self.power}
+        clash = (set(arrays) | {"columns", "meta"}) & set(books)
+        if clash or len(books) != len(self.series) + len(self.energy) + len(self.power):
+            raise AssertionError(f"trajectory.npz: series names collide: {sorted(clash)}")
         np.savez_compressed(
-            npz, columns=np.array([name for name, _ in columns]), **arrays, **self.series,
-            **self.energy, **self.power,
+            npz, columns=np.array([name for name, _ in columns]), meta=np.array(self._meta()),
+            **arrays, **books,
         )  # fmt: skip
         atomic_write_bytes(paths["npz"], npz.getvalue())
         summary = self.summary()
@@ -311,6 +338,207 @@ class Result:
             json.dumps(summary, indent=2, allow_nan=False, default=_json_default) + "\n",
         )
         return paths
+
+    def _meta(self) -> str:
+        """What ``trajectory.npz`` holds besides the arrays, as JSON text (:meth:`load`)."""
+        meta = {
+            "format": NPZ_FORMAT,
+            "version": __version__,
+            "scenario": scenario_to_dict(self.scenario),
+            "tips": list(self.tips),
+            "labels": list(self.labels),
+            "urdf": self.urdf,
+            "faces": [[*f.normal, f.offset, f.anchor] for f in self.faces],
+            "F_lim": self.F_lim,
+            "events": [list(e) for e in self.events],
+            "status": self.status,
+            "message": self.message,
+            "t_fail": self.t_fail,
+            "nfev": self.nfev,
+            "n_pieces": self.n_pieces,
+            "wall_time_s": self.wall_time_s,
+            "series": list(self.series),
+            "energy": list(self.energy),
+            "power": list(self.power),
+        }
+        return json.dumps(meta, allow_nan=False, default=_json_default)
+
+    @classmethod
+    def load(cls, directory: str | Path) -> Result:
+        """Read back the run that :meth:`save` (or ``ffdock dock``) wrote into ``directory``.
+
+        Every array, the scenario, the arms, the events and the status come from its
+        ``trajectory.npz``; the result equals the one that was saved (``==``), a failed
+        run's included.
+
+        Raises
+        ------
+        InputError
+            ``directory`` has no ``trajectory.npz`` that ffdock wrote.
+        """
+        directory = Path(directory)
+        path = directory / "trajectory.npz"
+        accepted = "expected a directory written by `ffdock dock` or Result.save"
+        try:
+            found = path.is_file()
+        except (OSError, ValueError) as exc:
+            raise InputError(
+                show(str(directory)), f"is not a usable path ({exc})", accepted
+            ) from None
+        if not found:
+            wrong = "has no trajectory.npz" if directory.is_dir() else "is not a directory"
+            raise InputError(str(directory), wrong, accepted)
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                if "meta" not in npz.files:
+                    raise InputError(
+                        str(path), "has no 'meta' entry (written by an older ffdock)",
+                        "expected the trajectory.npz of ffdock >= 0.1.0's Result.save; "
+                        "run the scenario again",
+                    )  # fmt: skip
+                meta = json.loads(str(npz["meta"]))
+                arrays = {name: npz[name] for name in npz.files if name not in ("meta", "columns")}
+        except (OSError, ValueError, KeyError) as exc:
+            raise InputError(str(path), f"cannot be read ({exc})", accepted) from None
+        if meta.get("format") != NPZ_FORMAT:
+            raise InputError(
+                str(path), f"has format {show(meta.get('format'))}", f"expected {NPZ_FORMAT}"
+            )
+        scenario = scenario_from_dict(meta["scenario"], where=f"{path}: meta.scenario")
+        return cls(
+            scenario=scenario,
+            tips=tuple(meta["tips"]),
+            labels=tuple(meta["labels"]),
+            urdf=meta["urdf"],
+            **{name: _frozen(arrays[name]) for name in SERIES},
+            series={name: _frozen(arrays[name]) for name in meta["series"]},
+            energy={name: _frozen(arrays[name]) for name in meta["energy"]},
+            power={name: _frozen(arrays[name]) for name in meta["power"]},
+            faces=tuple(_face(*f) for f in meta["faces"]),
+            F_lim=meta["F_lim"],
+            events=tuple(Event(*e) for e in meta["events"]),
+            status=meta["status"],
+            message=meta["message"],
+            t_fail=meta["t_fail"],
+            nfev=meta["nfev"],
+            n_pieces=meta["n_pieces"],
+            wall_time_s=meta["wall_time_s"],
+        )
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when every field is: arrays element by element (and of the same dtype)."""
+        if type(other) is not type(self):
+            return NotImplemented
+        for f in dataclasses.fields(self):
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if isinstance(a, np.ndarray):
+                if not _same_array(a, b):
+                    return False
+            elif isinstance(a, Mapping):
+                if list(a) != list(b) or not all(_same_array(a[k], b[k]) for k in a):
+                    return False
+            elif a != b:
+                return False
+        return True
+
+    def to_dataframe(self):
+        """``trajectory.csv``'s columns (:func:`csv_columns`) as a pandas DataFrame indexed by ``t``, s.
+
+        Needs pandas (``pip install 'ffdock[data]'``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise InstallError(
+                "pandas is not installed; Result.to_dataframe needs it: pip install 'ffdock[data]'"
+            ) from None
+        columns = csv_columns(self.labels)
+        return pd.DataFrame(
+            {name: get(self) for name, get in columns[1:]},
+            index=pd.Index(self.t, name=columns[0][0]),
+        )
+
+    def _headline(self) -> list[tuple[str, str]]:
+        """The rows of ``repr`` and ``_repr_html_``: (what, value)."""
+        arms = ", ".join(
+            f"{tip} ({label})" for tip, label in zip(self.tips, self.labels, strict=True)
+        )
+        rows = [("scenario", repr(self.scenario.name)), ("arms", arms), ("status", self.status)]
+        if self.status != "ok":
+            at = "" if self.t_fail is None else f" at t = {self.t_fail:.6g} s"
+            rows.append(("failed", f"{self.message}{at}"))
+        span = (
+            f"{self.t[0]:.4g} .. {self.t[-1]:.4g} s, {self.t.size} samples"
+            if self.t.size
+            else "no samples"
+        )
+        rows.append(("span", span))
+        rows.append(
+            (
+                "solver",
+                f"{self.nfev} RHS evaluations, {self.n_pieces} pieces, {self.wall_time_s:.2f} s",
+            )
+        )
+        if not self.t.size:
+            return rows
+        first = self.first_time_at_F_lim()
+        rows.append((
+            f"first F >= F_lim = {self.F_lim:g} N",
+            ", ".join(f"{k} {'never' if t is None else f'{t:.2f} s'}" for k, t in first.items()),
+        ))  # fmt: skip
+        dock = self.phase == "dock"
+        if dock.any():
+            rows.append((
+                "docking force",
+                ", ".join(f"{tip} {self.force[dock, k].min():.1f} .. {self.force[dock, k].max():.1f} N"
+                          for k, tip in enumerate(self.tips)),
+            ))  # fmt: skip
+        err = self.tracking_error()
+        rows.append(
+            (
+                "max tracking error",
+                ", ".join(
+                    f"{tip} {100 * err[:, k].max():.2f} cm" for k, tip in enumerate(self.tips)
+                ),
+            )
+        )
+        peak, t_peak = self.peak_base_rotation()
+        end = float(self.base[-1, 2] - self.base[0, 2])
+        rows.append((
+            "base rotation",
+            f"end {math.degrees(end):.3f} deg, peak {math.degrees(peak):.2f} deg at {t_peak:.2f} s",
+        ))  # fmt: skip
+        return rows
+
+    def __repr__(self) -> str:
+        rows = self._headline()
+        width = max(len(k) for k, _ in rows)
+        return "<ffdock Result\n" + "\n".join(f"  {k:<{width}}  {v}" for k, v in rows) + ">"
+
+    def _repr_html_(self) -> str:
+        from html import escape
+
+        cells = "".join(
+            f"<tr><th style='text-align:left'>{escape(k)}</th><td style='text-align:left'>{escape(v)}</td></tr>"
+            for k, v in self._headline()
+        )
+        return f"<table><caption>ffdock Result</caption>{cells}</table>"
+
+
+#: The layout of ``trajectory.npz``'s ``meta`` entry that :meth:`Result.load` reads.
+NPZ_FORMAT = 1
+
+
+def _face(nx: float, ny: float, offset: float, anchor: float) -> Face:
+    return Face((nx, ny), offset, anchor)
+
+
+def _same_array(a, b) -> bool:
+    return (
+        isinstance(b, np.ndarray)
+        and a.dtype == b.dtype
+        and np.array_equal(a, b, equal_nan=a.dtype.kind in "fc")
+    )
 
 
 def csv_columns(labels: tuple[str, ...]) -> list[tuple[str, Callable[[Result], np.ndarray]]]:

@@ -31,7 +31,9 @@ accepted.
 
 from __future__ import annotations
 
+import ast
 import dataclasses
+import inspect
 import json
 import math
 import re
@@ -65,7 +67,9 @@ __all__ = [
     "load_scenario",
     "parse_override",
     "scenario_from_dict",
+    "field_docs",
     "scenario_to_dict",
+    "scenario_to_toml",
     "value_text",
 ]
 
@@ -524,9 +528,33 @@ def load_scenario(
         raise ScenarioError(
             str(path), f"is not valid TOML ({exc})", "expected a TOML document"
         ) from None
-    if overrides:
-        doc = apply_overrides(doc, overrides, where=str(path))
-    return scenario_from_dict(doc, where=str(path), base_dir=path.parent)
+    if not overrides:
+        return scenario_from_dict(doc, where=str(path), base_dir=path.parent)
+    doc = apply_overrides(doc, overrides, where=str(path))
+    try:
+        return scenario_from_dict(doc, where=str(path), base_dir=path.parent)
+    except ScenarioError as exc:
+        key = _overridden(exc.where.removeprefix(f"{path}: "), overrides)
+        if key is None:
+            raise
+        raise ScenarioError(f"--set {_dotted(key)}", exc.wrong, exc.accepted) from None
+
+
+def _overridden(where: str, overrides: Mapping[str, object]) -> str | None:
+    """The override a message about the key ``where`` (``section.key...``) is about, if any."""
+    alias, target, _ = _ALIAS
+
+    def canonical(key: str) -> str:
+        return target + key[len(alias) :] if key.split(".")[0] == alias else key
+
+    where = canonical(where)
+    for key in overrides:
+        if not isinstance(key, str):
+            continue
+        k = canonical(key)
+        if where == k or k.startswith(where + ".") or where.startswith(k + "."):
+            return key
+    return None
 
 
 def apply_overrides(
@@ -581,14 +609,33 @@ def apply_overrides(
         table = out.setdefault(section, {})
         if not isinstance(table, dict):
             raise ScenarioError(f"{where}: {section}", "is not a table", "expected a table")
-        for part in parts[1:-1]:
-            table = table.setdefault(part, {})
+        for depth, part in enumerate(parts[1:-1]):
+            if part not in table:
+                # A table the document does not give: the default's, merged into.
+                seed = _default_table(section, table, part) if depth == 0 else None
+                table[part] = dict(seed) if seed is not None else {}
+            elif isinstance(table[part], Mapping):
+                table[part] = dict(table[part])
+            table = table[part]
             if not isinstance(table, dict):
                 raise ScenarioError(
                     f"--set {_dotted(dotted)}", f"{part!r} is not a table", "expected a table key"
                 )
         table[parts[-1]] = value
     return out
+
+
+def _default_table(section: str, table: Mapping[str, object], name: str) -> Mapping | None:
+    """The default value of the field ``name`` of ``section`` if it is a table (else None)."""
+    section = _ALIAS[1] if section == _ALIAS[0] else section
+    if section in _LAWS:
+        law = table.get("law", _default_law(section))
+        cls = _LAWS[section].get(law) if isinstance(law, str) else None
+        default = cls() if cls is not None else None
+    else:
+        default = _SECTIONS[section].default_factory()
+    value = getattr(default, name, None) if default is not None else None
+    return value if isinstance(value, Mapping) else None
 
 
 def parse_override(text: str) -> tuple[str, object]:
@@ -623,3 +670,91 @@ def scenario_to_dict(scenario: Scenario) -> dict:
         return obj
 
     return plain(scenario)
+
+
+@cache
+def field_docs(cls: type) -> dict[str, str]:
+    """The docstrings of a dataclass's fields (the string literal below each), by field name.
+
+    Read from the source of ``cls`` and its bases (a field's docstring is not kept at run
+    time); these carry the fields' units, e.g. ``"Floating body mass M_b, kg (Table II, ...)"``.
+    """
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        if not dataclasses.is_dataclass(klass):
+            continue
+        try:
+            tree = ast.parse(inspect.cleandoc("\n" + inspect.getsource(klass)))
+        except (OSError, TypeError, SyntaxError):  # no source (a frozen install): no comments
+            continue
+        body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
+        for node, after in zip(body, body[1:], strict=False):
+            if (
+                isinstance(node, ast.AnnAssign)
+                and isinstance(node.target, ast.Name)
+                and isinstance(after, ast.Expr)
+                and isinstance(after.value, ast.Constant)
+                and isinstance(after.value.value, str)
+            ):
+                docs[node.target.id] = inspect.cleandoc(after.value.value)
+    return docs
+
+
+def _summary_line(doc: str) -> str:
+    """A docstring's first sentence, on one line, without its closing full stop."""
+    text = " ".join(doc.split("\n\n", 1)[0].split())
+    m = re.search(r"\.(\s|$)", text)
+    text = text[: m.start()] if m else text
+    return text.replace("``", "")
+
+
+def _toml_value(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, Mapping):
+        return "{ " + ", ".join(f"{_key(k)} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    raise TypeError(f"no TOML form for {type(value).__name__}")
+
+
+def scenario_to_toml(scenario: Scenario) -> str:
+    """The scenario as a TOML document that :func:`load_scenario` reads back equal.
+
+    Every key is written with its value, the defaults and the chosen laws' parameters
+    included, each commented with its field's docstring (:func:`field_docs`: what it is
+    and its unit).
+    """
+    lines = [
+        f"# The scenario {scenario.name!r} resolved by ffdock: every key, with its value and unit.",
+        f"name = {_toml_value(scenario.name)}",
+    ]
+    plain = scenario_to_dict(scenario)
+    scenario_docs = field_docs(Scenario)
+    for section in _SECTIONS:
+        params = getattr(scenario, section)
+        table = plain[section]
+        docs = field_docs(type(params))
+        head = f"[{section}]"
+        title = _summary_line(params.__doc__ or "") or _summary_line(scenario_docs.get(section, ""))
+        rows = []
+        for key, value in table.items():
+            if key == "law":
+                doc = f"the law, one of {list(_LAWS[section])}"
+            else:
+                doc = _summary_line(docs.get(key, ""))
+            rows.append((f"{_key(key)} = {_toml_value(value)}", doc))
+        width = max((len(text) for text, _ in rows if len(text) <= 32), default=0)
+        lines += ["", f"{head}  # {title}" if title else head]
+        lines += [f"{text:<{width}}  # {doc}" if doc else text for text, doc in rows]
+    return "\n".join(lines) + "\n"
