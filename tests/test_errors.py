@@ -26,6 +26,7 @@ from hypothesis import strategies as st
 import ffdock
 from ffdock import cli
 from ffdock.dynamics import data_path
+from ffdock.io import MARKER
 from ffdock.plots import FIGURES
 from ffdock.scenario import Scenario, load_scenario, parse_override, scenario_to_dict
 from ffdock.simulate import simulate
@@ -591,8 +592,10 @@ def _check_outputs_complete(out: Path) -> list[str]:
     """Every file present parses completely; no temporary file is left. Returns the names."""
     if not out.exists():
         return []
-    names = sorted(p.name for p in out.iterdir())
+    names = sorted(p.name for p in out.iterdir() if p.name != MARKER)
     assert not [n for n in names if n.endswith(".tmp") or n.startswith(".")], names
+    # Nothing is left beside it either (ffdock writes a run beside its directory first).
+    assert not [p.name for p in out.parent.iterdir() if p.name.startswith(f".{out.name}.")]
     if "trajectory.csv" in names:
         read_csv(out / "trajectory.csv")
     if "summary.json" in names:
@@ -699,16 +702,18 @@ def test_sigint_during_the_run_exits_130_without_traceback_or_partial_files(tmp_
     assert t0 - 2 * dt_sample <= float(rows[-1][0]) <= t0
 
 
-def test_sigint_while_writing_leaves_only_complete_files(tmp_path, monkeypatch, capfd):
-    # In-process and deterministic: Ctrl-C (SIGINT to this process) arrives while the run's
-    # data is being written, after its first file is in place. The CLI holds it until the
-    # data is written whole (cli._sigint_deferred), then stops: 130, no figures (they come
-    # after the data), every file complete and none of the older run's summary left.
+def test_sigint_while_writing_leaves_the_previous_run_whole(tmp_path, monkeypatch, capfd):
+    # In-process and deterministic: Ctrl-C (SIGINT to this process) arrives while the new
+    # run's data is being written, after its first file is in place. A run is written
+    # beside its directory and put in place in one step at the end (ffdock.io), so the
+    # directory keeps the previous run, whole: 130, nothing of the new run, nothing left over.
     from ffdock.result import Result
 
     out = tmp_path / "run"
-    out.mkdir()
-    (out / "summary.json").write_text('{"status": "ok", "stale": true}\n')  # an older run
+    argv = ["dock", "--out", str(out), "--quiet", "--no-html", "--no-plots"]
+    assert cli.main(argv) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    capfd.readouterr()
     real_save, real_replace = Result.save, os.replace
     renames = []  # files put in place by Result.save (atomic writes end with os.replace)
 
@@ -725,15 +730,12 @@ def test_sigint_while_writing_leaves_only_complete_files(tmp_path, monkeypatch, 
 
     monkeypatch.setattr(Result, "save", save)
     try:
-        code = cli.main(["dock", "--out", str(out), "--quiet", "--no-html"])
+        code = cli.main([*argv, "--set", "object.mass=20"])
     except KeyboardInterrupt:
-        pytest.fail("Ctrl-C while writing escaped cli.main instead of being deferred")
+        pytest.fail("Ctrl-C while writing escaped cli.main")
     err = capfd.readouterr().err
     assert code == 130, err
-    assert err == "ffdock: interrupted; files already written are complete\n"
-    # The signal came after the first file and the write went on to the last.
-    assert renames == ["trajectory.csv", "energy.csv", "trajectory.npz", "summary.json"]
-    names = _check_outputs_complete(out)
-    assert set(names) == {"trajectory.csv", "energy.csv", "trajectory.npz", "summary.json"}, names
-    summary = json.loads((out / "summary.json").read_text())
-    assert "stale" not in summary and summary["status"] == "ok"
+    assert err == f"ffdock: interrupted while writing; {out} is as it was\n"
+    assert renames and renames[0] == MARKER  # the signal came as the new run's files began
+    _check_outputs_complete(out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before

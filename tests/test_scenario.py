@@ -232,9 +232,13 @@ def test_parse_override_refuses_text_without_key_value(text, match):
         ("foo.bar=1", r"^--set foo\.bar: unknown section 'foo'; expected one of \['robot'"),
         ("mass=1", r"^--set mass: is not a section\.key name; expected e\.g\. object\.mass=50"),
         ("object..mass=1", r"is not a section\.key name"),
-        ("object.mas=1", r"paper\.toml: object\.mas: unknown key; expected one of"),
-        ("object.mass=-1", r"paper\.toml: object\.mass: got -1\.0; expected a finite number > 0"),
-        ("object.mass=heavy", r"paper\.toml: object\.mass: got 'heavy' of type str"),
+        # An override's error is the override's, not the file's: it names --set and its key.
+        (
+            "object.mas=1",
+            r"^--set object\.mas: unknown key; expected one of \['mass', 'inertia'\]$",
+        ),
+        ("object.mass=-1", r"^--set object\.mass: got -1\.0; expected a finite number > 0"),
+        ("object.mass=heavy", r"^--set object\.mass: got 'heavy' of type str"),
         ("object.mass.x=1", r"'mass' is not a table|object\.mass"),
     ],
 )
