@@ -125,3 +125,238 @@ def test_dock_html_writes_one_offline_replay_under_20_mb(tmp_path):
     sources = re.findall(r"<(?:script|link)\b[^>]*\b(?:src|href)\s*=\s*['\"]([^'\"]*)", text, re.I)
     assert not [s for s in sources if s.lower().startswith(("http://", "https://", "//"))]
     assert not (tmp_path / "run" / "replay.html").exists()  # --html replaces the default place
+
+
+# --------------------------------------------------------------------------- a command line that tells
+
+
+def test_version_is_the_package_version(capsys):
+    import importlib.metadata
+    import tomllib
+
+    import ffdock
+
+    with pytest.raises(SystemExit) as info:
+        cli.main(["--version"])
+    assert info.value.code == 0
+    printed = capsys.readouterr().out
+    here = Path(ffdock.__file__).resolve()
+    try:
+        dist = importlib.metadata.distribution("ffdock")
+        installed = any(Path(dist.locate_file(f)).resolve() == here for f in dist.files or ())
+    except importlib.metadata.PackageNotFoundError:
+        installed = False
+    if installed:  # this ffdock is an installed one: its metadata
+        expected = dist.version
+    else:  # a checkout: the file pyproject.toml names as the version's one place
+        pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())
+        assert "version" in pyproject["project"]["dynamic"]
+        path = ROOT / pyproject["tool"]["hatch"]["version"]["path"]
+        expected = re.search(r'^__version__ = "([^"]+)"$', path.read_text(), flags=re.M)[1]
+    assert printed == f"ffdock {expected}\n"
+    assert ffdock.__version__ == expected
+
+
+def _summary_without_wall_time(path: Path) -> dict:
+    summary = json.loads(path.read_text())
+    summary.pop("wall_time_s")
+    return summary
+
+
+def test_show_prints_a_toml_that_docks_as_the_same_run(tmp_path, capsys):
+    import tomllib
+
+    from ffdock.scenario import field_docs, load_scenario, scenario_to_dict
+
+    assert cli.main(["show", "paper"]) == 0
+    text = capsys.readouterr().out
+    (tmp_path / "s.toml").write_text(text)
+    # Every key of the resolved scenario, with its value and its field's docstring as comment.
+    doc = tomllib.loads(text)
+    scenario = load_scenario("paper")
+    assert doc == scenario_to_dict(scenario)
+    for section, table in doc.items():
+        if section == "name":
+            continue
+        docs = field_docs(type(getattr(scenario, section)))
+        for key in table:
+            line = next(li for li in text.splitlines() if re.match(rf"{key} +=", li))
+            comment = line.split("  # ", 1)[1]
+            assert key == "law" or comment in " ".join(docs[key].replace("``", "").split()), key
+    # Units, as the dataclasses' docstrings give them.
+    assert re.search(r"^mass = 10\.0 +# Floating body mass M_b, kg\b", text, flags=re.M)
+    assert re.search(r"^K_g = 100\.0 +# Gripper stiffness K_g, N/m\b", text, flags=re.M)
+    argv = ["--quiet", "--no-html", "--no-plots"]
+    assert cli.main(["dock", str(tmp_path / "s.toml"), "--out", str(tmp_path / "a"), *argv]) == 0
+    assert cli.main(["dock", "paper", "--out", str(tmp_path / "b"), *argv]) == 0
+    a = _summary_without_wall_time(tmp_path / "a" / "summary.json")
+    b = _summary_without_wall_time(tmp_path / "b" / "summary.json")
+    assert a == b
+
+
+def test_show_with_a_law_change_lists_that_laws_parameters(capsys):
+    import tomllib
+
+    from ffdock.grasp import HuntCrossleyParams
+
+    assert cli.main(["show", "--set", "contact.law=hunt_crossley"]) == 0
+    contact = tomllib.loads(capsys.readouterr().out)["contact"]
+    defaults = HuntCrossleyParams()
+    assert contact == {"law": "hunt_crossley"} | {
+        f: getattr(defaults, f) for f in ("K_p", "R_p", "crush_limit", "K", "n", "lam")
+    }
+
+
+def test_set_inside_a_table_merges_into_it_on_a_file_without_that_table(tmp_path, capsys):
+    import tomllib
+
+    from ffdock.scenario import load_scenario
+
+    # stiff_grasp's file has no [initial]: the joint table is the paper's, one angle changed.
+    assert "initial" not in tomllib.loads((ROOT / "scenarios" / "stiff_grasp.toml").read_text())
+    paper = tomllib.loads((ROOT / "scenarios" / "paper.toml").read_text())
+    joints = paper["initial"]["joints_deg"]
+    s = load_scenario("stiff_grasp", {"initial.joints_deg.right_elbow": 40.0})
+    assert s.initial.joints_deg == {**joints, "right_elbow": 40.0}
+    assert list(s.initial.joints_deg) == list(joints)
+    # And through the command line, a run that starts there.
+    out = tmp_path / "run"
+    argv = ["dock", "stiff_grasp", "--out", str(out), "--quiet", "--no-html", "--no-plots"]
+    assert cli.main([*argv, "--set", "initial.joints_deg.right_elbow=40"]) == 0
+    values = json.loads((out / "summary.json").read_text())["scenario_values"]
+    assert values["initial"]["joints_deg"] == {**joints, "right_elbow": 40.0}
+
+
+@pytest.mark.parametrize(
+    ("override", "line"),
+    [
+        # An unknown key: named, blamed on --set, with the keys that exist.
+        ("object.mas=5", "--set object.mas: unknown key; expected one of ['mass', 'inertia']"),
+        # A tip that does not exist: the robot's links are named, not the input repeated.
+        (
+            'robot.tips=["right_tip","nope"]',
+            "has no frame named 'nope'; expected one of its links ['world', 'base', "
+            "'left_upper_arm', 'left_forearm', 'left_tip', 'right_upper_arm', 'right_forearm', "
+            "'right_tip'] (its leaves, the default tips: ['right_tip', 'left_tip'])",
+        ),
+    ],
+)
+def test_expected_names_what_exists(tmp_path, capsys, override, line):
+    out = tmp_path / "run"
+    code = cli.main(["dock", "--out", str(out), "--quiet", "--set", override])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith("ffdock: error: ") and err.rstrip("\n").endswith(line)
+    assert "paper.toml" not in err.split("has no frame")[0] or "urdf" in err
+    assert not out.exists()
+
+
+def test_default_output_directory_is_results_scenario_name(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    argv = ["--quiet", "--no-html", "--no-plots"]
+    assert cli.main(["dock", "stiff_grasp", *argv]) == 0
+    assert cli.main(["dock", "paper", *argv]) == 0
+    for name in ("stiff_grasp", "paper"):
+        summary = json.loads((tmp_path / "results" / name / "summary.json").read_text())
+        assert summary["scenario"] == name
+    assert sorted(p.name for p in (tmp_path / "results").iterdir()) == ["paper", "stiff_grasp"]
+    assert str(Path("results") / "paper") in capsys.readouterr().out
+
+
+def test_quiet_and_not_a_terminal_write_nothing_on_stderr(tmp_path, capfd):
+    argv = ["dock", "--out", str(tmp_path / "run"), "--no-html"]
+    assert cli.main([*argv, "--quiet"]) == 0
+    assert capfd.readouterr().err == ""
+    assert cli.main(argv) == 0  # stderr is not a terminal here: no bars either
+    assert capfd.readouterr().err == ""
+
+
+def test_progress_covers_the_whole_job_on_a_terminal(tmp_path):
+    # stderr on a pseudo-terminal: the simulation's bar, then the writing's, to the last figure
+    # and the replay. Read until the end of file, every wait bounded (select), nothing sleeps.
+    import errno
+    import pty
+    import select
+    import termios
+    import time
+
+    out = tmp_path / "run"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    master, slave = pty.openpty()
+    termios.tcsetwinsize(slave, (24, 200))
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "ffdock", "dock", "--out", str(out)],
+            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=slave, env=env,
+        )  # fmt: skip
+    finally:
+        os.close(slave)
+    chunks, deadline = [], time.monotonic() + 300
+    try:
+        while time.monotonic() < deadline:
+            if not select.select([master], [], [], deadline - time.monotonic())[0]:
+                continue
+            try:
+                data = os.read(master, 65536)
+            except OSError as exc:
+                if exc.errno != errno.EIO:
+                    raise
+                data = b""
+            if not data:
+                break
+            chunks.append(data.decode("utf-8", errors="replace"))
+        proc.wait(timeout=max(deadline - time.monotonic(), 1))
+        stdout = proc.stdout.read().decode()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        proc.stdout.close()
+        os.close(master)
+    err = "".join(chunks)
+    assert proc.returncode == 0, err
+    assert "2.750/2.75 s" in err  # the simulation's bar, to its end
+    for name in ("trajectory.npz", *PAPER_FIGURES):
+        assert name in err, name  # each file named as it is written
+    if _have_meshcat():
+        assert "replay.html" in err
+    writing = err[err.index("writing") :]
+    assert re.search(rf"\[{len(PAPER_FIGURES) + 1 + _have_meshcat()} done, ", writing), writing
+    assert "status" in stdout
+
+
+def _have_meshcat() -> bool:
+    return importlib.util.find_spec("meshcat") is not None
+
+
+def test_plot_draws_the_same_files_as_dock_without_simulating(tmp_path, capsys, monkeypatch):
+    full, data = tmp_path / "full", tmp_path / "data"
+    assert cli.main(["dock", "--out", str(full), "--quiet"]) == 0
+    assert cli.main(["dock", "--out", str(data), "--quiet", "--no-plots", "--no-html"]) == 0
+
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("ffdock plot simulated")
+
+    monkeypatch.setattr(sys.modules["ffdock.simulate"], "simulate", no_simulation)
+    before = {p.name: p.read_bytes() for p in data.iterdir() if p.name != ".ffdock"}
+    assert cli.main(["plot", str(data), "--quiet"]) == 0
+    names = sorted(p.name for p in data.iterdir())
+    assert names == sorted(p.name for p in full.iterdir())
+    for name in names:
+        if name.endswith(".png"):  # drawn from the saved run: the same image as the run's own
+            assert (data / name).read_bytes() == (full / name).read_bytes(), name
+        elif name in before:
+            assert (data / name).read_bytes() == before[name], name  # the data kept as it was
+    # --out elsewhere: the figures (and replay) only.
+    other = tmp_path / "figures"
+    assert cli.main(["plot", str(data), "--out", str(other), "--quiet", "--no-html"]) == 0
+    assert sorted(p.name for p in other.iterdir()) == sorted([".ffdock", *PAPER_FIGURES])
+
+
+def test_plot_of_a_directory_without_a_run_is_a_user_error(tmp_path, capsys):
+    assert cli.main(["plot", str(tmp_path), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        f"ffdock: error: {tmp_path}: has no trajectory.npz; "
+        "expected a directory written by `ffdock dock` or Result.save\n"
+    )

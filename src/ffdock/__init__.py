@@ -13,7 +13,8 @@ result (:mod:`ffdock.result`)::
 
 The names below are imported when first used (``import ffdock`` does not load
 Pinocchio or SciPy). ``ffdock.simulate`` is the function, also once its module
-is imported (``from ffdock.simulate import ...`` reads the module).
+is imported, and so is ``import ffdock.simulate as name``; the module is
+``sys.modules["ffdock.simulate"]``, and ``from ffdock.simulate import ...`` reads it.
 """
 
 from __future__ import annotations
