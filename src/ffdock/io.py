@@ -138,8 +138,12 @@ def check_owned(directory: str | Path, where: str = "--out") -> None:
         if not directory.is_dir():
             raise InputError(where, f"{directory} is not a directory", "expected a directory")
         here = Path.cwd().resolve()
-        if directory.resolve() in (here, *here.parents) and any(directory.iterdir()):
-            raise InputError(where, f"{directory} is the working directory or holds it", accepted)
+        if directory.resolve() in (here, *here.parents):  # replaced whole, it would take the cwd
+            raise InputError(
+                where,
+                f"{directory} is the working directory or holds it",
+                "expected a directory of its own for ffdock's outputs, e.g. results/run",
+            )
         names = sorted(p.name for p in directory.iterdir())
     except OSError as exc:
         raise InputError(where, f"{show(str(directory))} is not usable ({exc})", accepted) from None
