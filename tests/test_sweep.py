@@ -237,3 +237,27 @@ def test_force_band_plot_has_band_f_lim_both_arms_and_units(tmp_path, workers_fi
     assert "(N)" in ax.get_ylabel()
     # Short runs never reach the docking phase: not in band, and said why.
     assert all(not r["in_band"] and "never reached F_lim" in r["why_not"] for r in result.rows)
+
+
+def test_cli_sweep_sends_the_runs_to_a_dask_scheduler(tmp_path, capsys):
+    # `ffdock sweep --scheduler ADDRESS`: a small in-process cluster (one worker thread).
+    distributed = pytest.importorskip("distributed")
+    out = tmp_path / "dask"
+    argv = ["sweep", "--vary", "object.mass=5,20", "--out", str(out), "--quiet", "--no-plots"]
+    with distributed.LocalCluster(
+        n_workers=1, processes=False, threads_per_worker=1, dashboard_address=None
+    ) as cluster:
+        assert cli.main([*argv, "--scheduler", cluster.scheduler_address]) == 0
+        # The scheduler ran them: its log holds a task of run_one per run.
+        keys = {str(entry[0]) for entry in cluster.scheduler.transition_log}
+    assert len({k for k in keys if "run_one" in k}) == 2
+    local = sweep("paper", {"object.mass": [5, 20]}, jobs=1, progress=False)
+    rows = read_rows(out / "sweep.csv")
+    assert [r["object.mass"] for r in rows] == ["5", "20"]
+    for row, expected in zip(rows, local.rows, strict=True):
+        assert row["status"] == expected["status"] == "ok"
+        assert float(row["dock_F_max_R"]) == expected["dock_F_max_R"]
+    capsys.readouterr()
+    # --jobs is the local pool's: not with --scheduler.
+    assert cli.main([*argv, "--scheduler", "tcp://127.0.0.1:8786", "--jobs", "2"]) == 2
+    assert "--jobs: not allowed with argument --scheduler" in capsys.readouterr().err
