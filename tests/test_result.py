@@ -193,10 +193,10 @@ def test_repr_of_a_run_without_samples(paper):
 
 
 def test_top_level_names_are_lazy_and_simulate_is_the_function():
-    # A fresh interpreter: `import ffdock` loads neither Pinocchio nor SciPy nor matplotlib.
+    # A fresh interpreter: `import ffdock` loads none of NumPy, Pinocchio, SciPy, matplotlib.
     code = (
         "import sys, ffdock\n"
-        "print(sorted(m for m in ('pinocchio', 'scipy', 'matplotlib') if m in sys.modules))\n"
+        "print(sorted(m for m in ('numpy', 'pinocchio', 'scipy', 'matplotlib') if m in sys.modules))\n"
         "import ffdock.simulate\n"  # the module of the same name, imported
         "from ffdock.result import Result\n"
         "from ffdock.scenario import load_scenario\n"

@@ -13,8 +13,6 @@ import numbers
 import reprlib
 from collections.abc import Iterable
 
-import numpy as np
-
 __all__ = [
     "FfdockError",
     "InputError",
@@ -145,7 +143,8 @@ def check_number(
         ``"<where>: got <value>; expected <interval>"``.
     """
     accepted = "expected " + _interval(low, high, low_open, high_open)
-    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+    # NumPy's bool is no numbers.Real: refused with bool, without importing NumPy here.
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise cls(where, f"got {show(value)} of type {type(value).__name__}", accepted)
     try:
         x = float(value)
@@ -179,6 +178,8 @@ def check_fields(obj, rules: dict[str, dict]) -> None:
 
 def check_finite_array(where: str, value: Iterable[float], shape: tuple[int, ...]):
     """Return ``value`` as a float array of ``shape`` with finite entries, or raise."""
+    import numpy as np  # here, so that `import ffdock` (which imports this module) stays light
+
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
