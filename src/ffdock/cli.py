@@ -513,15 +513,14 @@ def _dock(args) -> int:
 
 
 def _plot(args) -> int:
+    from .io import check_owned
     from .result import Result
 
+    result = Result.load(args.dir)
     out = args.dir if args.out is None else args.out
     _check_out(out)
-    same = out.absolute() == args.dir.absolute()
-    from .io import check_owned
-
     check_owned(out)
-    result = Result.load(args.dir)
+    same = out.resolve() == args.dir.resolve()
     html = not args.no_html and _meshcat_available()
     _write_run(
         result, out, label=result.scenario.name, quiet=args.quiet, data=False, plots=True,

@@ -393,17 +393,24 @@ class Result:
                 if "meta" not in npz.files:
                     raise InputError(
                         str(path), "has no 'meta' entry (written by an older ffdock)",
-                        "expected the trajectory.npz of ffdock >= 0.1.0's Result.save; "
-                        "run the scenario again",
+                        "expected one that this ffdock's Result.save wrote; run the scenario again",
                     )  # fmt: skip
                 meta = json.loads(str(npz["meta"]))
                 arrays = {name: npz[name] for name in npz.files if name not in ("meta", "columns")}
         except (OSError, ValueError, KeyError) as exc:
             raise InputError(str(path), f"cannot be read ({exc})", accepted) from None
-        if meta.get("format") != NPZ_FORMAT:
+        form = meta.get("format") if isinstance(meta, dict) else None
+        if form != NPZ_FORMAT:
             raise InputError(
-                str(path), f"has format {show(meta.get('format'))}", f"expected {NPZ_FORMAT}"
+                str(path), f"has the meta format {show(form)}", f"expected {NPZ_FORMAT}"
             )
+        missing = [
+            n
+            for n in (*SERIES, *meta["series"], *meta["energy"], *meta["power"])
+            if n not in arrays
+        ]
+        if missing:
+            raise InputError(str(path), f"lacks the arrays {show(missing)}", accepted)
         scenario = scenario_from_dict(meta["scenario"], where=f"{path}: meta.scenario")
         return cls(
             scenario=scenario,
