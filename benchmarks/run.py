@@ -55,6 +55,7 @@ except ImportError:  # a checkout without ffdock installed
 
 import pinocchio as pin
 
+from ffdock import dynamics as dy
 from ffdock.scenario import RobotSpec, load_scenario
 from ffdock.simulate import simulate
 from ffdock.system import DockingSystem
@@ -90,7 +91,7 @@ class AbaFloor:
         model = system.robot.model
         self.model, self.data = model, model.createData()
         robot = system.part("robot").states
-        self.q = system.loop.configuration(x)
+        self.q = dy.configuration(system.robot, x[: system.robot.nv])
         self.v = np.array(x[robot.start + model.nv : robot.stop])
         self.tau = np.random.default_rng(seed).standard_normal(model.nv)
 

@@ -43,7 +43,8 @@ PUBLIC = {
     **{
         f"ffdock.{name}": f"api/{name}.html"
         for name in (
-            "dynamics", "impedance", "grasp", "scenario", "hybrid", "system", "simulate",
+            "dynamics", "impedance", "controllers", "grasp", "scenario", "hybrid", "books",
+            "system", "simulate",
             "result", "sweep", "plots", "viz", "cli", "errors", "io",
         )
     },

@@ -235,7 +235,7 @@ def test_parse_override_refuses_text_without_key_value(text, match):
         # An override's error is the override's, not the file's: it names --set and its key.
         (
             "object.mas=1",
-            r"^--set object\.mas: unknown key; expected one of \['mass', 'inertia'\]$",
+            r"^--set object\.mas: unknown key; expected one of \['mass', 'inertia', 'twist0'\]$",
         ),
         ("object.mass=-1", r"^--set object\.mass: got -1\.0; expected a finite number > 0"),
         ("object.mass=heavy", r"^--set object\.mass: got 'heavy' of type str"),

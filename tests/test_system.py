@@ -150,49 +150,69 @@ def oracle_rhs(system, t, x, mode):
     # The force-limit law's correction of each reference, along the arm's grasp normal.
     v_ref = [v_ref[k] + corrections[k][0] * system.squeeze[k] for k in range(n)]
     a_ref = [a_ref[k] + corrections[k][1] * system.squeeze[k] for k in range(n)]
-    # The closed loop: unknowns [v_dot, q_f_ddot (each arm), nu = -mu u (each arm)].
-    ct, fd = sc.controller, sc.foundation
-    MF = np.diag([fd.M_f, fd.M_f, fd.I_f])
-    ny = nv + n * (nf + d)
-    A, b = np.zeros((ny, ny)), np.zeros(ny)
-    A[:nv, :nv] = M
-    b[:nv] = -h + sum(J[k].T @ forces[k] for k in range(n))
-    scale = np.ones(nv)
-    scale[:nb] = ct.alpha
-    e = []
-    for k in range(n):
-        yq = slice(nv + k * nf, nv + (k + 1) * nf)
-        yu = slice(nv + n * nf + k * d, nv + n * nf + (k + 1) * d)
-        off = system.part("controller", k).states.start
-        q_f, q_f_dot, z = x[off : off + 3], x[off + 3 : off + 6], x[off + 6 : off + 8]
-        # Eqs 12-13: the lever from the base to the tip, turned by phi_f - phi.
-        rho = rot(q_f[2] - x[2]) @ (tips[k] - base)
-        J_f = np.array([[1.0, 0.0, -rho[1]], [0.0, 1.0, rho[0]]])
-        joints = rot(q_f[2] - x[2]) @ (J[k][:, nb:] @ v[nb:])  # the joints' share of the tip
-        rho_dot = q_f_dot[2] * np.array([-rho[1], rho[0]]) + joints
-        drift = q_f_dot[2] * np.array([-rho_dot[1], rho_dot[0]])  # d(J_f)/dt q_f_dot
-        n_k = system.squeeze[k]
-        P = np.outer(n_k, n_k)
-        g1 = 1.0 - gammas[k]
-        A_m, A_m_dot = J[k] * scale, dJ[k] * scale
-        e.append(v_ref[k] - A_m @ v - g1 * P @ (J_f @ q_f_dot))
-        A[nb:nv, yu] = J[k][:, nb:].T  # the joints take tau = J_theta^T (mu u) = -J_theta^T nu
-        A[yq, yq] = MF
-        A[yq, yu] = (ct.beta / ct.mu) * J_f.T
-        b[yq] = -fd.K_f * q_f - fd.R_f * q_f_dot
-        A[yu, :nv] = ct.M_c * A_m
-        A[yu, yq] = ct.M_c * g1 * P @ J_f
-        A[yu, yu] = -np.eye(d) / ct.mu
-        b[yu] = ct.M_c * (a_ref[k] - A_m_dot @ v - g1 * P @ drift) + ct.R_c * e[k] + ct.K_c * z
-    y = np.linalg.solve(A, b)
-    dx[:2] = rot(x[2]) @ v[:2]  # planar root: (x, y) rate from the base-frame velocity
-    dx[2:nv] = v[2:]
-    dx[nv : 2 * nv] = y[:nv]
-    for k in range(n):
-        off = system.part("controller", k).states.start
-        dx[off : off + 3] = x[off + 3 : off + 6]
-        dx[off + 3 : off + 6] = y[nv + k * nf : nv + (k + 1) * nf]
-        dx[off + 6 : off + 8] = e[k]
+    transpose = sc.controller.law == "jacobian_transpose"
+    if transpose:
+        # tau = J*^T (K_p z + K_d (v_ref - v)) per arm, J* = J_theta - J_b M_bb^-1 M_b,theta
+        # (Umetani and Yoshida), z = x_ref - x; then M v_dot = -h + J^T f + [0; tau].
+        ct = sc.controller
+        tau, task = np.zeros(nv), []
+        for k in range(n):
+            off = system.part("controller", k).states.start
+            v_k = J[k] @ v
+            F_k = ct.K_p * x[off : off + 2] + ct.K_d * (v_ref[k] - v_k)
+            J_star = J[k][:, nb:] - J[k][:, :nb] @ np.linalg.solve(M[:nb, :nb], M[:nb, nb:])
+            tau[nb:] += J_star.T @ F_k
+            dx[off : off + 2] = v_ref[k] - v_k
+            task.append((F_k, J_star, v_k))
+        A = M
+        y = np.linalg.solve(M, -h + sum(J[k].T @ forces[k] for k in range(n)) + tau)
+        dx[:2] = rot(x[2]) @ v[:2]
+        dx[2:nv] = v[2:]
+        dx[nv : 2 * nv] = y
+    else:
+        # The closed loop: unknowns [v_dot, q_f_ddot (each arm), nu = -mu u (each arm)].
+        ct, fd = sc.controller, sc.foundation
+        MF = np.diag([fd.M_f, fd.M_f, fd.I_f])
+        ny = nv + n * (nf + d)
+        A, b = np.zeros((ny, ny)), np.zeros(ny)
+        A[:nv, :nv] = M
+        b[:nv] = -h + sum(J[k].T @ forces[k] for k in range(n))
+        scale = np.ones(nv)
+        scale[:nb] = ct.alpha
+        e = []
+        for k in range(n):
+            yq = slice(nv + k * nf, nv + (k + 1) * nf)
+            yu = slice(nv + n * nf + k * d, nv + n * nf + (k + 1) * d)
+            off = system.part("controller", k).states.start
+            q_f, q_f_dot, z = x[off : off + 3], x[off + 3 : off + 6], x[off + 6 : off + 8]
+            # Eqs 12-13: the lever from the base to the tip, turned by phi_f - phi.
+            rho = rot(q_f[2] - x[2]) @ (tips[k] - base)
+            J_f = np.array([[1.0, 0.0, -rho[1]], [0.0, 1.0, rho[0]]])
+            joints = rot(q_f[2] - x[2]) @ (J[k][:, nb:] @ v[nb:])  # the joints' share of the tip
+            rho_dot = q_f_dot[2] * np.array([-rho[1], rho[0]]) + joints
+            drift = q_f_dot[2] * np.array([-rho_dot[1], rho_dot[0]])  # d(J_f)/dt q_f_dot
+            n_k = system.squeeze[k]
+            P = np.outer(n_k, n_k)
+            g1 = 1.0 - gammas[k]
+            A_m, A_m_dot = J[k] * scale, dJ[k] * scale
+            e.append(v_ref[k] - A_m @ v - g1 * P @ (J_f @ q_f_dot))
+            A[nb:nv, yu] = J[k][:, nb:].T  # the joints take tau = J_theta^T (mu u) = -J_theta^T nu
+            A[yq, yq] = MF
+            A[yq, yu] = (ct.beta / ct.mu) * J_f.T
+            b[yq] = -fd.K_f * q_f - fd.R_f * q_f_dot
+            A[yu, :nv] = ct.M_c * A_m
+            A[yu, yq] = ct.M_c * g1 * P @ J_f
+            A[yu, yu] = -np.eye(d) / ct.mu
+            b[yu] = ct.M_c * (a_ref[k] - A_m_dot @ v - g1 * P @ drift) + ct.R_c * e[k] + ct.K_c * z
+        y = np.linalg.solve(A, b)
+        dx[:2] = rot(x[2]) @ v[:2]  # planar root: (x, y) rate from the base-frame velocity
+        dx[2:nv] = v[2:]
+        dx[nv : 2 * nv] = y[:nv]
+        for k in range(n):
+            off = system.part("controller", k).states.start
+            dx[off : off + 3] = x[off + 3 : off + 6]
+            dx[off + 3 : off + 6] = y[nv + k * nf : nv + (k + 1) * nf]
+            dx[off + 6 : off + 8] = e[k]
     # The object receives the opposite of each tip force, at the tip (Newton's third law).
     op = sc.object
     dx[obj : obj + 3] = twist
@@ -218,6 +238,13 @@ def oracle_rhs(system, t, x, mode):
             )
         lim, sensor = system.part("force_limit", k), system.part("sensor", k)
         F_s_dot = (F - F_s) / sc.sensor.tau if sc.sensor.tau > 0 else F_dot
+        if transpose:  # the books: the actuators' power F . (J* theta_dot), the ports', K_d's
+            F_k, J_star, v_k = task[k]
+            off = system.part("controller", k).states.start
+            e_k = v_ref[k] - v_k
+            books = [F_k @ (J_star @ v[nb:]), F_k @ v_ref[k], F_k @ v_k, ct.K_d * e_k @ e_k]
+            dx[off + 2 : off + 6] = books
+            continue
         fl = sc.force_limit
         if fl.law == "force_tracking":
             # the correction's true rate, with the sensed force's true rate
@@ -286,6 +313,19 @@ SCENARIOS = {
     "force_tracking_lagging_sensor": {
         "force_limit.law": "force_tracking",
         "contact.K_g": 1e4,
+        "sensor.tau": 0.002,
+    },
+    # The transposed-Jacobian controller (no foundation), its reference corrected by the
+    # force-tracking law.
+    "jacobian_transpose": {
+        "controller.law": "jacobian_transpose",
+        "force_limit.law": "force_tracking",
+    },
+    "jacobian_transpose_lagging_sensor": {
+        "controller.law": "jacobian_transpose",
+        "controller.K_p": 3e3,
+        "controller.K_d": 50.0,
+        "force_limit.law": "force_tracking",
         "sensor.tau": 0.002,
     },
 }
@@ -440,7 +480,7 @@ def test_the_kernel_checks_sizes_before_its_unchecked_loops():
 def test_a_mass_matrix_that_is_not_positive_definite_is_reported():
     system = DockingSystem(load_scenario("paper"))
     x = system.initial_state()
-    system.loop.pinocchio.M[:] = 0.0  # the kernel reads Pinocchio's M through this view
+    system._pass.M[:] = 0.0  # the kernel reads Pinocchio's M through this view
     jac = tuple(np.zeros((6, system.robot.nv)) for _ in range(4))
     with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
         system.kernel.rhs(0.0, x, system.initial_mode(x), jac)
@@ -624,7 +664,7 @@ def test_the_compiled_pass_over_the_samples_shows_what_the_rhs_shows(name):
 
 def run_with_samples(scenario, monkeypatch):
     """A run and what its series were made from: the samples' times, states, rates, modes."""
-    import ffdock.simulate as simulate_module
+    simulate_module = importlib.import_module("ffdock.simulate")
 
     captured, collect = {}, simulate_module.collect
 

@@ -57,28 +57,65 @@ cdef class ImpedanceArm:
                      double* dx, double* stored) noexcept nogil
     cdef void stored_energy(self, const double* x, double* stored) noexcept nogil
 
-cdef class LoopKernel:
+cdef class ControlLoop:
+    # The robot and its arms' controllers, one evaluation after a Pinocchio pass: what every
+    # controller law shares (the tips' kinematics, the mass matrix's factor); each law is a
+    # subclass with its own solve, books and stored energies.
     cdef readonly int nv, nb, n_arms, d, n_u
     cdef bint planar
     cdef tuple arms
     cdef const double[:, :] M
     cdef const double[:] nle, base
     cdef list tips
+    cdef double[::1] alphas           # per arm, the weight of the base's columns in A_m (Eq 1)
     cdef double[:, ::1] J             # the tips' Jacobian rows, (n_arms d, nv)
     cdef double[:, ::1] Jd            # their time variation
     cdef double[::1, :] L             # Cholesky factor of M, column-major
-    cdef double[::1, :] B             # [-h + J^T f | S], then M^-1 of it, column-major
-    cdef double[::1, :] H             # the efforts' system, column-major
-    cdef double[::1] nu, pos, vel, vel_base, Am_v, Am_dv
+    cdef double[::1] pos, vel, vel_base, Am_v, Am_dv
     cdef readonly object tau          # generalised actuator force of the last solve, (nv,)
     cdef double[::1] _tau
-    cdef int[::1] piv
+    cdef int factor(self) except -1
     cdef int tip_positions(self) except -1
     cdef int kinematics(self, const double[::1] x, tuple jacobians) except -1
     cdef int solve(self, double t, const double[::1] x, const double* v_ref, const double* a_ref,
                    const double* gammas, const double* forces, double[::1] dx) except -1
     cdef void tip_accelerations(self, const double[::1] x, const double[::1] dx,
                                 double* out) noexcept
+    cdef void energy(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     const double* gamma_dots, const double* v_corr_dots, const double* a_corrs,
+                     double[::1] dx, double* stored, const int* stored_offsets) noexcept
+    cdef void stored(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     double* stored, const int* stored_offsets) noexcept
+
+cdef class LoopKernel(ControlLoop):
+    # The paper's impedance controllers with their virtual foundations (law "paper").
+    cdef double[::1, :] B             # [-h + J^T f | S], then M^-1 of it, column-major
+    cdef double[::1, :] H             # the efforts' system, column-major
+    cdef double[::1] nu
+    cdef int[::1] piv
+    cdef int solve(self, double t, const double[::1] x, const double* v_ref, const double* a_ref,
+                   const double* gammas, const double* forces, double[::1] dx) except -1
+    cdef void energy(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     const double* gamma_dots, const double* v_corr_dots, const double* a_corrs,
+                     double[::1] dx, double* stored, const int* stored_offsets) noexcept
+    cdef void stored(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     double* stored, const int* stored_offsets) noexcept
+
+cdef enum:
+    N_TRANSPOSE_BOOKS = 4             # ffdock.impedance.JacobianTransposeParams.BOOKS
+
+cdef class TransposeArm:
+    # One arm's transposed-Jacobian law: its gains and where its state block starts.
+    cdef readonly int d, offset, books
+    cdef readonly double K_p, K_d
+
+cdef class TransposeLoop(ControlLoop):
+    # The transposed-Jacobian task-space law of every arm (law "jacobian_transpose").
+    cdef double[::1, :] X             # M_bb^-1 M_b,theta, column-major (nb, nv - nb)
+    cdef double[:, ::1] Jstar         # the Generalized Jacobian rows, (n_arms d, nv - nb)
+    cdef double[::1] F, b             # the task-space forces; the robot's right-hand side
+    cdef int solve(self, double t, const double[::1] x, const double* v_ref, const double* a_ref,
+                   const double* gammas, const double* forces, double[::1] dx) except -1
     cdef void energy(self, const double[::1] x, const double* v_ref, const double* gammas,
                      const double* gamma_dots, const double* v_corr_dots, const double* a_corrs,
                      double[::1] dx, double* stored, const int* stored_offsets) noexcept

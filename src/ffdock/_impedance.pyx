@@ -391,13 +391,15 @@ cdef class ImpedanceArm:
 # --------------------------------------------------------------------------- the closed loop
 
 
-cdef class LoopKernel:
+cdef class ControlLoop:
     """The robot and its arms' controllers, one evaluation after a Pinocchio pass.
 
-    Built from the live views of a Pinocchio data (``data.M``, ``data.nle``, the
-    base's and the tips' translations), which Pinocchio overwrites in place.
-    :meth:`kinematics` reads the tips' Jacobians of a pass; :meth:`solve` then
-    gives the robot's and the arms' blocks of the state derivative.
+    What every controller law shares: built from the live views of a Pinocchio data
+    (``data.M``, ``data.nle``, the base's and the tips' translations), which Pinocchio
+    overwrites in place, :meth:`kinematics` reads the tips' Jacobians of a pass and
+    :meth:`factor` the mass matrix; each law (a subclass) then solves for the robot's and
+    its arms' blocks of the state derivative (:meth:`solve`), and writes its energy books
+    (:meth:`energy`) and stored energies (:meth:`stored`).
 
     Parameters
     ----------
@@ -411,39 +413,65 @@ cdef class LoopKernel:
         View of the base's translation (``data.oMi[1].translation``).
     tips : list of array_like
         Views of the tips' translations (``data.oMf[f].translation``), in arm order.
-    arms : tuple of ImpedanceArm
-        One per tip.
+    arms : tuple
+        One compiled controller per tip, each with its task dimension ``d``.
+    alphas : sequence of float
+        Per arm, the weight of the base's columns in the measured velocity ``A_m v`` (Eq 1).
     """
 
-    def __init__(self, *, int nv, int nb, bint planar, M, nle, base, list tips, tuple arms):
-        cdef ImpedanceArm arm
+    def __init__(self, *, int nv, int nb, bint planar, M, nle, base, list tips, tuple arms,
+                 alphas):
+        name = type(self).__name__
         self.nv, self.nb, self.planar, self.n_arms = nv, nb, planar, len(arms)
         self.M, self.nle, self.base, self.tips, self.arms = M, nle, base, tips, arms
-        if not arms or len(tips) != len(arms):
-            raise ValueError("LoopKernel: expected one tip per arm, at least one arm")
-        self.d = (<ImpedanceArm>arms[0]).d
-        for a in arms:
-            arm = <ImpedanceArm?>a
-            if arm.d != self.d:
-                raise ValueError("LoopKernel: every arm must have the same task dimension")
+        if not arms or len(tips) != len(arms) or len(alphas) != len(arms):
+            raise ValueError(f"{name}: expected one tip and one alpha per arm, at least one arm")
+        self.d = arms[0].d
+        if any(a.d != self.d for a in arms):
+            raise ValueError(f"{name}: every arm must have the same task dimension")
         self.n_u = self.n_arms * self.d
         # The loops below do not check bounds: check the sizes once, here and in kinematics().
         if (self.M.shape[0] != nv or self.M.shape[1] != nv or self.nle.shape[0] != nv
                 or self.base.shape[0] < self.d or not 0 <= nb <= nv
                 or any(np.shape(tip)[0] < self.d for tip in tips)):
-            raise ValueError("LoopKernel: inconsistent sizes of M, nle, base or the tips")
+            raise ValueError(f"{name}: inconsistent sizes of M, nle, base or the tips")
         n_u = self.n_u
+        self.alphas = np.array(alphas, dtype=float)
         self.J = np.zeros((n_u, nv))
         self.Jd = np.zeros((n_u, nv))
         self.L = np.zeros((nv, nv), order="F")
-        self.B = np.zeros((nv, 1 + n_u), order="F")
-        self.H = np.zeros((n_u, n_u), order="F")
-        self.nu = np.zeros(n_u)
         self.pos, self.vel, self.vel_base = np.zeros(n_u), np.zeros(n_u), np.zeros(n_u)
         self.Am_v, self.Am_dv = np.zeros(n_u), np.zeros(n_u)
         self.tau = np.zeros(nv)
         self._tau = self.tau
-        self.piv = np.zeros(n_u, dtype=np.intc)
+
+    cdef int factor(self) except -1:
+        """The Cholesky factor of the mass matrix into ``L`` (lower, column-major)."""
+        cdef int nv = self.nv, i, j, info = 0
+        cdef char lower = b"L"
+        cdef double[::1, :] L = self.L
+        # Pinocchio's algorithms write the upper triangle of M; LAPACK reads L's lower one.
+        for j in range(nv):
+            for i in range(j, nv):
+                L[i, j] = self.M[j, i]
+        dpotrf(&lower, &nv, &L[0, 0], &nv, &info)
+        if info != 0:
+            raise np.linalg.LinAlgError(
+                f"mass matrix not positive definite (LAPACK dpotrf info {info})")
+        return 0
+
+    cdef int solve(self, double t, const double[::1] x, const double* v_ref, const double* a_ref,
+                   const double* gammas, const double* forces, double[::1] dx) except -1:
+        raise NotImplementedError(f"{type(self).__name__} does not solve: use a controller law")
+
+    cdef void energy(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     const double* gamma_dots, const double* v_corr_dots, const double* a_corrs,
+                     double[::1] dx, double* stored, const int* stored_offsets) noexcept:
+        pass
+
+    cdef void stored(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     double* stored, const int* stored_offsets) noexcept:
+        pass
 
     cdef int tip_positions(self) except -1:
         """Copy the tips' positions from Pinocchio's data into ``pos``."""
@@ -479,7 +507,7 @@ cdef class LoopKernel:
                     or dJk.shape[1] != nv):
                 raise ValueError(f"LoopKernel: a Jacobian is {Jk.shape[0]} x {Jk.shape[1]} or "
                                  f"{dJk.shape[0]} x {dJk.shape[1]}, expected (>= {d}) x {nv}")
-            g1 = 1.0 - (<ImpedanceArm>self.arms[k]).alpha
+            g1 = 1.0 - self.alphas[k]
             for r in range(d):
                 i = d * k + r
                 s = sb = sd = sdb = 0.0
@@ -498,6 +526,65 @@ cdef class LoopKernel:
                 self.Am_v[i], self.Am_dv[i] = s - g1 * sb, sd - g1 * sdb
         return 0
 
+    cdef void tip_accelerations(self, const double[::1] x, const double[::1] dx,
+                                double* out) noexcept:
+        """The tips' accelerations ``J v_dot + J_dot v`` (n_arms d) after :meth:`solve`."""
+        cdef int i, j, nv = self.nv
+        cdef double s
+        for i in range(self.n_u):
+            s = 0.0
+            for j in range(nv):
+                s += self.J[i, j] * dx[nv + j] + self.Jd[i, j] * x[nv + j]
+            out[i] = s
+
+    # ------------------------------------------------------------------ from Python
+
+    def tip_state(self, x, tuple jacobians):
+        """Tip positions and velocities ``(n_arms, d)`` each, from a Pinocchio pass at ``x``."""
+        cdef double[::1] xs = np.ascontiguousarray(x, dtype=float)
+        self.kinematics(xs, jacobians)
+        shape = (self.n_arms, self.d)
+        pos, vel = np.asarray(self.pos).reshape(shape), np.asarray(self.vel).reshape(shape)
+        return pos.copy(), vel.copy()
+
+
+cdef class LoopKernel(ControlLoop):
+    """The robot and its arms' impedance controllers (law ``"paper"``), one evaluation.
+
+    Built from the live views of a Pinocchio data (``data.M``, ``data.nle``, the
+    base's and the tips' translations), which Pinocchio overwrites in place.
+    :meth:`kinematics` reads the tips' Jacobians of a pass; :meth:`solve` then
+    gives the robot's and the arms' blocks of the state derivative.
+
+    Parameters
+    ----------
+    nv, nb : int
+        Robot velocity size and root (base) velocity size.
+    planar : bool
+        Planar root ``(x, y, phi)`` (else a prismatic one).
+    M, nle : array_like
+        Views of ``data.M`` (its upper triangle is read) and ``data.nle``.
+    base : array_like
+        View of the base's translation (``data.oMi[1].translation``).
+    tips : list of array_like
+        Views of the tips' translations (``data.oMf[f].translation``), in arm order.
+    arms : tuple of ImpedanceArm
+        One per tip.
+
+    The mass matrix's factor, the tips' kinematics and the other parameters are
+    :class:`ControlLoop`'s.
+    """
+
+    def __init__(self, *, int nv, int nb, bint planar, M, nle, base, list tips, tuple arms):
+        for a in arms:
+            <ImpedanceArm?>a
+        super().__init__(nv=nv, nb=nb, planar=planar, M=M, nle=nle, base=base, tips=tips,
+                         arms=arms, alphas=[(<ImpedanceArm>a).alpha for a in arms])
+        self.B = np.zeros((nv, 1 + self.n_u), order="F")
+        self.H = np.zeros((self.n_u, self.n_u), order="F")
+        self.nu = np.zeros(self.n_u)
+        self.piv = np.zeros(self.n_u, dtype=np.intc)
+
     cdef int solve(self, double t, const double[::1] x, const double* v_ref, const double* a_ref,
                    const double* gammas, const double* forces, double[::1] dx) except -1:
         """The robot's and the arms' blocks of ``dx`` after :meth:`kinematics` (module docstring).
@@ -514,19 +601,13 @@ cdef class LoopKernel:
         cdef ImpedanceArm arm
         cdef double base[2]
         # The robot's rows: [a_0 | G] = M^-1 [-h + J^T f | S], S = [0; J_theta^T].
-        # Pinocchio's algorithms write the upper triangle of M; LAPACK reads L's lower one.
+        self.factor()
         for j in range(nv):
-            for i in range(j, nv):
-                L[i, j] = self.M[j, i]
             s = -self.nle[j]
             for r in range(n_u):
                 s += self.J[r, j] * forces[r]
                 B[j, 1 + r] = self.J[r, j] if j >= nb else 0.0
             B[j, 0] = s
-        dpotrf(&lower, &nv, &L[0, 0], &nv, &info)
-        if info != 0:
-            raise np.linalg.LinAlgError(
-                f"mass matrix not positive definite (LAPACK dpotrf info {info})")
         dpotrs(&lower, &nv, &nrhs, &L[0, 0], &nv, &B[0, 0], &nv, &info)
         if info != 0:  # only for an illegal argument
             raise RuntimeError(f"LAPACK dpotrs info {info}")
@@ -597,17 +678,6 @@ cdef class LoopKernel:
                 dx[off + 2 * arm.nf + r] = arm.e[r]
         return 0
 
-    cdef void tip_accelerations(self, const double[::1] x, const double[::1] dx,
-                                double* out) noexcept:
-        """The tips' accelerations ``J v_dot + J_dot v`` (n_arms d) after :meth:`solve`."""
-        cdef int i, j, nv = self.nv
-        cdef double s
-        for i in range(self.n_u):
-            s = 0.0
-            for j in range(nv):
-                s += self.J[i, j] * dx[nv + j] + self.Jd[i, j] * x[nv + j]
-            out[i] = s
-
     cdef void energy(self, const double[::1] x, const double* v_ref, const double* gammas,
                      const double* gamma_dots, const double* v_corr_dots, const double* a_corrs,
                      double[::1] dx, double* stored, const int* stored_offsets) noexcept:
@@ -641,14 +711,6 @@ cdef class LoopKernel:
             arm.stored_energy(&x[0], stored + stored_offsets[k])
 
     # ------------------------------------------------------------------ from Python
-
-    def tip_state(self, x, tuple jacobians):
-        """Tip positions and velocities ``(n_arms, d)`` each, from a Pinocchio pass at ``x``."""
-        cdef double[::1] xs = np.ascontiguousarray(x, dtype=float)
-        self.kinematics(xs, jacobians)
-        shape = (self.n_arms, self.d)
-        pos, vel = np.asarray(self.pos).reshape(shape), np.asarray(self.vel).reshape(shape)
-        return pos.copy(), vel.copy()
 
     def derivative(self, x, tuple jacobians, v_ref, a_ref, gammas, forces, int size):
         """One evaluation from Python: ``(dx, u, e, tau, stored)``.
@@ -689,3 +751,170 @@ cdef class LoopKernel:
             [(<ImpedanceArm>a).mu for a in self.arms])[:, None]
         e = np.array([[(<ImpedanceArm>a).e[r] for r in range(self.d)] for a in self.arms])
         return dx, u, e, self.tau.copy(), stored
+
+
+# ----------------------------------------------------------------------- the transposed Jacobian
+
+
+cdef class TransposeArm:
+    """One arm's transposed-Jacobian task-space law (:class:`TransposeLoop`).
+
+    Its state block, at ``offset``: ``z = integral(v_ref - v) dt`` (``d``, m), the
+    reference's lead on the tip, ``x_ref - x`` for a reference that starts at the tip;
+    then its energy books (``N_TRANSPOSE_BOOKS``, J): its actuators' work on the robot
+    (physical domain), the work in through the reference port ``F . v_ref``, out through
+    the measurement port ``F . v``, and what ``K_d`` dissipates.
+
+    Parameters
+    ----------
+    d : {1, 2}
+        Task dimension.
+    offset : int
+        Where the arm's state block starts in the state vector.
+    K_p, K_d : float
+        Task-space stiffness (N/m) and damping (N s/m) (> 0, >= 0).
+    """
+
+    def __init__(self, *, int d, int offset, double K_p, double K_d):
+        if d not in (1, 2) or not (K_p > 0.0 and K_d >= 0.0):
+            raise ValueError(f"TransposeArm: d = {d}, K_p = {K_p}, K_d = {K_d}; expected d in "
+                             "(1, 2), K_p > 0 and K_d >= 0")
+        self.d, self.offset, self.books = d, offset, offset + d
+        self.K_p, self.K_d = K_p, K_d
+
+
+cdef class TransposeLoop(ControlLoop):
+    """The robot and the transposed-Jacobian task-space law of every arm (law
+    ``"jacobian_transpose"``), one evaluation.
+
+    Each arm's joints take ``tau_k = J*_k^T F_k`` with the task-space force
+    ``F_k = K_p (x_ref - x) + K_d (v_ref - v)``, ``x - x_ref`` and ``v`` the tip's
+    measured position and velocity (``x_ref - x`` is the arm's state ``z``) and ``J*_k``
+    the tip's Generalized Jacobian ``J_theta - J_b M_bb^-1 M_b,theta`` (Umetani and
+    Yoshida; :func:`ffdock.dynamics.generalized_jacobian`). The torques are explicit, so
+    the robot's accelerations are one solve with the mass matrix:
+    ``M v_dot = -h + J^T f + [0; sum_k tau_k]``. No virtual foundation, no gain ``gamma``;
+    a force-limit law may still correct ``v_ref`` (in ``z``'s rate).
+
+    Parameters
+    ----------
+    nv, nb, planar, M, nle, base, tips
+        As :class:`ControlLoop`'s.
+    arms : tuple of TransposeArm
+        One per tip.
+    """
+
+    def __init__(self, *, int nv, int nb, bint planar, M, nle, base, list tips, tuple arms):
+        for a in arms:
+            <TransposeArm?>a
+        super().__init__(nv=nv, nb=nb, planar=planar, M=M, nle=nle, base=base, tips=tips,
+                         arms=arms, alphas=[1.0] * len(arms))
+        self.X = np.zeros((max(nb, 1), max(nv - nb, 1)), order="F")
+        self.Jstar = np.zeros((self.n_u, max(nv - nb, 1)))
+        self.F, self.b = np.zeros(self.n_u), np.zeros(nv)
+
+    def generalized_jacobian(self):
+        """The tips' Generalized Jacobian rows of the last :meth:`solve`, ``(n_arms d, nv - nb)``
+        with respect to the joint rates."""
+        return np.asarray(self.Jstar)[:, : self.nv - self.nb].copy()
+
+    cdef int solve(self, double t, const double[::1] x, const double* v_ref, const double* a_ref,
+                   const double* gammas, const double* forces, double[::1] dx) except -1:
+        """The robot's and the arms' blocks of ``dx`` after :meth:`kinematics`.
+
+        ``v_ref`` and ``forces`` (on the tips) are ``(n_arms d)`` arrays, world; ``a_ref``
+        and ``gammas`` are not read.
+        """
+        cdef int nv = self.nv, nb = self.nb, d = self.d, nj = self.nv - self.nb
+        cdef int i, j, c, k, r, info = 0, one = 1
+        cdef char lower = b"L"
+        cdef double s, phi = x[2] if self.planar else 0.0
+        cdef double[::1, :] L = self.L, X = self.X
+        cdef double[::1] b = self.b
+        cdef TransposeArm arm
+        self.factor()
+        # M = L L^T: the leading nb x nb block of L is the factor of M_bb, so that
+        # X = M_bb^-1 M_b,theta is a solve with it (the base's rows of M).
+        if nb > 0 and nj > 0:
+            for j in range(nj):
+                for i in range(nb):
+                    X[i, j] = self.M[i, nb + j]
+            dpotrs(&lower, &nb, &nj, &L[0, 0], &nv, &X[0, 0], &nb, &info)
+            if info != 0:  # only for an illegal argument
+                raise RuntimeError(f"LAPACK dpotrs info {info}")
+        for j in range(nv):
+            self._tau[j] = 0.0
+        for k in range(self.n_arms):
+            arm = <TransposeArm>self.arms[k]
+            for r in range(d):
+                i = d * k + r
+                self.F[i] = (arm.K_p * x[arm.offset + r]
+                             + arm.K_d * (v_ref[i] - self.vel[i]))
+                for j in range(nj):
+                    s = self.J[i, nb + j]
+                    for c in range(nb):
+                        s -= self.J[i, c] * X[c, j]
+                    self.Jstar[i, j] = s
+                    self._tau[nb + j] += s * self.F[i]
+                dx[arm.offset + r] = v_ref[i] - self.vel[i]
+        for j in range(nv):
+            s = -self.nle[j] + self._tau[j]
+            for r in range(self.n_u):
+                s += self.J[r, j] * forces[r]
+            b[j] = s
+        dpotrs(&lower, &nv, &one, &L[0, 0], &nv, &b[0], &nv, &info)
+        if info != 0:
+            raise RuntimeError(f"LAPACK dpotrs info {info}")
+        if self.planar:
+            dx[0] = cos(phi) * x[nv] - sin(phi) * x[nv + 1]
+            dx[1] = sin(phi) * x[nv] + cos(phi) * x[nv + 1]
+            j = 2
+        else:
+            j = 0
+        while j < nv:
+            dx[j] = x[nv + j]
+            j += 1
+        for j in range(nv):
+            dx[nv + j] = b[j]
+        return 0
+
+    cdef void energy(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     const double* gamma_dots, const double* v_corr_dots, const double* a_corrs,
+                     double[::1] dx, double* stored, const int* stored_offsets) noexcept:
+        """Every arm's books after :meth:`solve`: the actuators' power ``F . (J* theta_dot)``,
+        the reference port's ``F . v_ref``, the measurement port's ``F . v`` and the damper's
+        ``K_d |v_ref - v|^2`` into ``dx`` (W); and the stored ``K_p |z|^2 / 2`` (J).
+
+        With ``z_dot = v_ref - v``, ``d(K_p |z|^2 / 2)/dt = (F - K_d z_dot) . (v_ref - v)``:
+        the reference port's power less the measurement port's less the damper's.
+        """
+        cdef int k, r, j, i, nb = self.nb, nj = self.nv - self.nb
+        cdef double act, ref, meas, diss, e
+        cdef TransposeArm arm
+        for k in range(self.n_arms):
+            arm = <TransposeArm>self.arms[k]
+            act = ref = meas = diss = 0.0
+            for r in range(self.d):
+                i = self.d * k + r
+                e = v_ref[i] - self.vel[i]
+                for j in range(nj):
+                    act += self.F[i] * self.Jstar[i, j] * x[self.nv + nb + j]
+                ref += self.F[i] * v_ref[i]
+                meas += self.F[i] * self.vel[i]
+                diss += arm.K_d * e * e
+            dx[arm.books], dx[arm.books + 1] = act, ref
+            dx[arm.books + 2], dx[arm.books + 3] = meas, diss
+        self.stored(x, v_ref, gammas, stored, stored_offsets)
+
+    cdef void stored(self, const double[::1] x, const double* v_ref, const double* gammas,
+                     double* stored, const int* stored_offsets) noexcept:
+        """Every arm's stored energy ``K_p |z|^2 / 2`` (J), a function of the state."""
+        cdef int k, r
+        cdef double z2
+        cdef TransposeArm arm
+        for k in range(self.n_arms):
+            arm = <TransposeArm>self.arms[k]
+            z2 = 0.0
+            for r in range(self.d):
+                z2 += x[arm.offset + r] * x[arm.offset + r]
+            stored[stored_offsets[k]] = 0.5 * arm.K_p * z2

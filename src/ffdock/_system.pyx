@@ -4,9 +4,10 @@
 
 :class:`DockingKernel` calls, per evaluation, the parts that
 :class:`ffdock.system.DockingSystem` assembled, each at its block of the
-state: the robot and the arms' controllers (:class:`ffdock._impedance.LoopKernel`),
-each arm's contact (:class:`ffdock._grasp.Face` and :class:`ffdock._grasp.ContactLaw`),
-force sensor (:class:`ffdock._impedance.ForceSensor`) and force-limit law
+state: the robot and the arms' controllers (the controller law's
+:class:`ffdock._impedance.ControlLoop`), each arm's contact (:class:`ffdock._grasp.Face`
+and :class:`ffdock._grasp.ContactLaw`), force sensor
+(:class:`ffdock._impedance.ForceSensor`) and force-limit law
 (:class:`ffdock._impedance.ForceLimitLaw`, which may also correct the arm's reference
 along its grasp normal), the
 manoeuvre's references (:class:`PaperPath`, Eqs 16-19) and the object
@@ -33,8 +34,7 @@ from libc.math cimport cos, sin, isfinite
 import numpy as np
 
 from ffdock._grasp cimport ContactLaw, ContactTerms, Face, Geometry, RigidBody, N_CONTACT_TERMS
-from ffdock._impedance cimport ForceLimitLaw, ForceSensor, ImpedanceArm, Limit, LoopKernel
-from ffdock._impedance cimport N_ARM_STORED
+from ffdock._impedance cimport ControlLoop, ForceLimitLaw, ForceSensor, Limit
 
 
 cdef class PaperPath:
@@ -112,7 +112,7 @@ cdef class DockingKernel:
     and for the run's series.
     """
 
-    cdef LoopKernel loop
+    cdef ControlLoop loop
     cdef tuple faces, contacts, sensors, limits
     cdef RigidBody body
     cdef PaperPath path
@@ -121,7 +121,7 @@ cdef class DockingKernel:
     cdef int[::1] contact_guard, limit_guard, contact_output, sensor_output, limit_output
     cdef int[::1] controller_output
     cdef double[::1] forces, gammas, v_ref, a_ref, scratch, a_corrs, tip_acc
-    cdef double[::1] gamma_dots, v_corr_dots
+    cdef double[::1] gamma_dots, v_corr_dots, normals
     cdef readonly object guards, outputs
     cdef double[::1] _guards, _outputs
     cdef Geometry* geometry           # each arm's contact geometry of the last _arms()
@@ -134,11 +134,11 @@ cdef class DockingKernel:
         PyMem_Free(self.geometry)
         PyMem_Free(self.terms)
 
-    def __init__(self, *, LoopKernel loop, tuple faces, tuple contacts, tuple sensors,
+    def __init__(self, *, ControlLoop loop, normals, tuple faces, tuple contacts, tuple sensors,
                  tuple limits, RigidBody body, PaperPath path, int size, int obj, int n_mode,
                  contact_state, sensor_state, limit_state, contact_mode, limit_mode,
                  contact_guard, limit_guard, int n_guard, contact_output, sensor_output,
-                 limit_output, controller_output, int n_output):
+                 limit_output, controller_output, int n_stored, int n_output):
         cdef int n = loop.n_arms, k, most_state = 0, most_mode = 0, most_guard = 0, most_out = 0
         cdef ForceLimitLaw law
         if loop.d != 2 or not (len(faces) == len(contacts) == len(sensors) == len(limits) == n
@@ -172,7 +172,10 @@ cdef class DockingKernel:
         self.sensor_output = _ints("sensor_output", sensor_output, n, 0, n_output - 1)
         self.limit_output = _ints("limit_output", limit_output, n, 0, n_output - most_out)
         self.controller_output = _ints("controller_output", controller_output, n, 0,
-                                       n_output - N_ARM_STORED)
+                                       n_output - n_stored)
+        self.normals = np.ascontiguousarray(normals, dtype=float).reshape(-1)
+        if self.normals.shape[0] != 2 * n:
+            raise ValueError("DockingKernel: expected one grasp normal (2,) per arm")
         self.forces, self.v_ref, self.a_ref = np.zeros(2 * n), np.zeros(2 * n), np.zeros(2 * n)
         self.gammas, self.scratch = np.zeros(n), np.zeros(max(most_state, 1))
         self.a_corrs, self.gamma_dots, self.v_corr_dots = np.zeros(n), np.zeros(n), np.zeros(n)
@@ -215,7 +218,6 @@ cdef class DockingKernel:
         cdef ContactLaw contact
         cdef ForceSensor sensor
         cdef ForceLimitLaw law
-        cdef ImpedanceArm arm
         cdef Geometry* g
         cdef ContactTerms* c
         cdef Limit lim
@@ -249,10 +251,9 @@ cdef class DockingKernel:
                       &mode[self.limit_mode[k]], &lim, rate, &self._guards[self.limit_guard[k]],
                       &self._outputs[self.limit_output[k]])
             self.gammas[k], self.a_corrs[k] = lim.gamma, lim.a_corr
-            arm = <ImpedanceArm>self.loop.arms[k]
             for r in range(2):
-                self.v_ref[2 * k + r] += lim.v_corr * arm.n[r]
-                self.a_ref[2 * k + r] += lim.a_corr * arm.n[r]
+                self.v_ref[2 * k + r] += lim.v_corr * self.normals[2 * k + r]
+                self.a_ref[2 * k + r] += lim.a_corr * self.normals[2 * k + r]
 
     cdef void _books(self, double t, const double[::1] x, const int[::1] mode,
                      double[::1] dx) noexcept:

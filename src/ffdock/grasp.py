@@ -35,6 +35,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from ._ext import load
+from .books import Book
 from .errors import NONNEGATIVE, POSITIVE, check_fields
 from .hybrid import Switch, Watch
 
@@ -128,6 +129,16 @@ class PadParams:
         Switch(guard=0, mode=0, on="contact_on", off="contact_lost", off_engaged="grasp_lost"),
     )
     WATCHES: ClassVar[tuple[Watch, ...]] = (Watch(guard=1, event="crush"),)
+    #: Its energy books: the gripper's and the pad's stored energy, and what they dissipate.
+    BOOKS: ClassVar[tuple[Book, ...]] = (
+        Book(name="V_contact", domain="physical", kind="stored", source="potential",
+             label="contact"),
+        Book(name="D_contact", domain="physical", kind="dissipated", source="D",
+             rate="dissipation", label="contact"),
+    )  # fmt: skip
+    #: Powers through its ports that are no book of its own (name, output): what the bodies
+    #: put into the contact.
+    POWERS: ClassVar[tuple[tuple[str, str], ...]] = (("P_contact", "power"),)
 
     K_p: float = 1000.0
     """Pad stiffness K_p, N/m (Table II, "Pad stiffness")."""

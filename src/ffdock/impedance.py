@@ -37,6 +37,7 @@ import pinocchio as pin
 
 from . import dynamics as dy
 from ._ext import load
+from .books import Book
 from .errors import NONNEGATIVE, POSITIVE, InputError, check_fields
 from .hybrid import Switch, Watch
 
@@ -67,6 +68,7 @@ __all__ = [
     "FORCE_LIMIT_LAWS",
     "AdaptiveGainParams",
     "ClosedLoop",
+    "ControlParams",
     "ControllerParams",
     "ForceLimitParams",
     "ForceTrackingParams",
@@ -83,12 +85,78 @@ __all__ = [
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class ControllerParams:
-    """Impedance controller ``C(s) = (M_c s^2 + R_c s + K_c) / s`` and its gains (Table II).
+class ControlParams:
+    """What every controller law declares (``[controller] law = ...``,
+    :data:`ffdock.controllers.CONTROLLER_LAWS`): its name, whether it has the virtual
+    foundation of ``[foundation]``, the force-limit laws it pairs with, its per-arm
+    states and stored energies and its energy books (:class:`ffdock.books.Book`)."""
+
+    law: ClassVar[str] = ""
+    """The law's name in a scenario (``[controller] law = ...``); set by each law."""
+    FOUNDATION: ClassVar[bool] = False
+    """Whether it has the virtual foundation of ``[foundation]`` (else that table is ignored)."""
+    FORCE_LIMITS: ClassVar[tuple[str, ...]] = ()
+    """The force-limit laws (``[force_limit] law``) it pairs with."""
+    STORED: ClassVar[tuple[str, ...]] = ()
+    """Its outputs per arm: the stored energies it writes (J)."""
+    BOOKS: ClassVar[tuple[Book, ...]] = ()
+    JUMPS: ClassVar[dict[str, tuple[tuple[str, str, float], ...]]] = {}
+
+    def arm_states(self, d: int) -> tuple[str, ...]:
+        """The names of one arm's states in a task of dimension ``d``."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ControllerParams(ControlParams):
+    """Impedance controller ``C(s) = (M_c s^2 + R_c s + K_c) / s`` and its gains (Table II),
+    with its virtual foundation (``[foundation]``): the paper's, law ``"paper"``.
 
     Table II lists the controller in rotational units (N m/rad); MODEL.md reads
     them as the task-space values below, the same numbers in N/m, N s/m and kg.
     """
+
+    law: ClassVar[str] = "paper"
+    FOUNDATION: ClassVar[bool] = True
+    FORCE_LIMITS: ClassVar[tuple[str, ...]] = ("paper", "force_tracking")
+    STORED: ClassVar[tuple[str, ...]] = ARM_STORED
+    #: Its books, in the order its kernel writes them (:data:`ARM_STORED`, :data:`ARM_BOOKS`).
+    BOOKS: ClassVar[tuple[Book, ...]] = (
+        Book(name="V_controller", domain="controller", kind="stored", source="V_controller",
+             label="controller M_c, K_c"),
+        Book(name="T_foundation", domain="controller", kind="stored", source="T_foundation",
+             label="foundation kinetic"),
+        Book(name="V_foundation", domain="controller", kind="stored", source="V_foundation",
+             label="foundation spring"),
+        Book(name="W_actuator", domain="physical", kind="work", source="W_actuator",
+             label="actuators into the robot"),
+        Book(name="W_reference", domain="controller", kind="work", source="W_reference",
+             label="reference port"),
+        Book(name="W_measurement", domain="controller", kind="work", source="W_measurement",
+             sign=-1.0, label="measurement port"),
+        Book(name="W_drive", domain="controller", kind="work", source="W_drive",
+             label="drive into the foundation"),
+        Book(name="W_feedback", domain="controller", kind="work", source="W_feedback",
+             sign=-1.0, label="foundation's feedback"),
+        Book(name="W_law", domain="controller", kind="work", source="W_law",
+             label="force-limit law"),
+        Book(name="D_controller", domain="controller", kind="dissipated", source="D_controller",
+             label="controller R_c"),
+        Book(name="D_foundation", domain="controller", kind="dissipated", source="D_foundation",
+             label="foundation R_f"),
+    )  # fmt: skip
+
+    def arm_states(self, d: int) -> tuple[str, ...]:
+        """One arm's states: the foundation's pose and rate, the error integral ``z`` and
+        the books (:data:`ARM_BOOKS`)."""
+        nf = 3 if d == 2 else 1
+        axes = ("x", "y", "phi")[:nf]
+        return (
+            *(f"q_f_{a}" for a in axes),
+            *(f"q_f_dot_{a}" for a in axes),
+            *(f"z_{a}" for a in ("x", "y")[:d]),
+            *ARM_BOOKS,
+        )
 
     #: Where a jump of its stored energy ``M_c |e|^2 / 2`` goes (output, state, sign), by what
     #: made it: e jumps with gamma where a force-limit law switches (where the paper's force

@@ -47,33 +47,36 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import dynamics as dy
 from ._version import __version__
+from .books import DOMAIN_NAMES, Book
 from .errors import InputError, InstallError, show
 from .grasp import Face, object_kinetic_energy, object_momentum
-from .impedance import ARM_BOOKS, ARM_STORED
 from .io import atomic_write_bytes, atomic_write_text, mark
 from .scenario import Scenario, scenario_from_dict, scenario_to_dict
 from .system import PHASES, DockingSystem
 
-__all__ = ["DOMAINS", "SERIES", "Event", "Result", "collect", "csv_columns", "energy_columns"]
+__all__ = [
+    "BODY_BOOKS", "DOMAINS", "SERIES", "Event", "Result", "arm_books", "collect", "csv_columns",
+    "energy_columns",
+]  # fmt: skip
 
-#: The energy books by domain: stored elements, work in (each with its sign) and dissipated;
-#: a name ending in ``_`` is one element per arm (``<name><tip>``).
-DOMAINS = {
-    "physical": {
-        "stored": ("T_robot", "T_object", "V_contact_"),
-        "work": (("W_actuator_", 1.0),),
-        "dissipated": ("D_contact_",),
-    },
-    "controller": {
-        "stored": ("V_controller_", "T_foundation_", "V_foundation_"),
-        "work": (
-            ("W_reference_", 1.0), ("W_measurement_", -1.0), ("W_drive_", 1.0),
-            ("W_feedback_", -1.0), ("W_law_", 1.0),
-        ),
-        "dissipated": ("D_controller_", "D_foundation_"),
-    },
-}  # fmt: skip
+#: The two domains whose energy books close separately (:mod:`ffdock.books`).
+DOMAINS = DOMAIN_NAMES
+
+#: The bodies' stored energies, which the robot and the object hold in the physical domain:
+#: the robot's kinetic energy (Pinocchio's ``v^T M v / 2``) and the object's.
+BODY_BOOKS = (
+    Book(name="T_robot", domain="physical", kind="stored", source="kinetic", label="robot"),
+    Book(name="T_object", domain="physical", kind="stored", source="kinetic", label="object"),
+)
+
+
+def arm_books(scenario: Scenario) -> tuple[Book, ...]:
+    """The books each arm's parts declare, in the order of ``energy.csv``'s per-arm columns:
+    its contact's (``[contact] law``), then its controller's (``[controller] law``)."""
+    return (*scenario.contact.BOOKS, *scenario.controller.BOOKS)
+
 
 #: The time-major arrays of a :class:`Result` besides its :attr:`~Result.series`, as
 #: ``trajectory.npz`` stores them.
@@ -315,7 +318,7 @@ class Result:
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         columns = csv_columns(self.labels)
-        energy = energy_columns(self.tips)
+        energy = energy_columns(self.tips, arm_books(self.scenario))
         paths = {
             "csv": directory / "trajectory.csv",
             "energy": directory / "energy.csv",
@@ -594,53 +597,59 @@ def csv_columns(labels: tuple[str, ...]) -> list[tuple[str, Callable[[Result], n
 BOOK_TOTALS = ("stored", "work", "dissipated")
 
 
-def energy_columns(tips: tuple[str, ...]) -> list[str]:
-    """The columns of ``energy.csv`` after ``t`` (J): the physical totals over the arms first,
-    ``T_robot, T_object, V_contact, D_contact, W_actuator``, then one column per element and
-    arm (named ``<element>_<tip>``), then each domain's residual."""
-    per_arm = ("V_contact", "D_contact", "W_actuator", *ARM_STORED, *ARM_BOOKS[1:])
+def energy_columns(tips: tuple[str, ...], books: tuple[Book, ...]) -> list[str]:
+    """The columns of ``energy.csv`` after ``t`` (J), for arms whose parts declare ``books``
+    (:func:`arm_books`): the bodies' ``T_robot, T_object``, each physical book's total over
+    the arms (``V_contact, D_contact, W_actuator`` for the paper's parts), then one column
+    per book and arm (``<name>_<tip>``; the physical domain's first), then each domain's
+    residual."""
+    ordered = [b for b in books if b.domain == "physical"]
+    ordered += [b for b in books if b.domain != "physical"]
     return [
-        "T_robot", "T_object", "V_contact", "D_contact", "W_actuator",
-        *(f"{name}_{tip}" for tip in tips for name in per_arm),
+        *(b.name for b in BODY_BOOKS),
+        *(b.name for b in books if b.domain == "physical"),
+        *(f"{b.name}_{tip}" for tip in tips for b in ordered),
         *(f"residual_{domain}" for domain in DOMAINS),
-    ]  # fmt: skip
+    ]
 
 
 def _books(system: DockingSystem, X, dX, outputs, kinetic, twist):
-    """The energy and power series (module docstring) from the samples."""
+    """The energy and power series (module docstring) from the samples: every book each part
+    declares (:class:`ffdock.books.Book`), its power, and each domain's totals and residual."""
     tips, energy, power = system.robot.tips, {}, {}
     energy["T_robot"], energy["T_object"] = (
         kinetic,
         object_kinetic_energy(system.scenario.object, twist),
     )
+    sums = {d: {kind: [] for kind in BOOK_TOTALS} for d in DOMAINS}
+    sums["physical"]["stored"] += [energy["T_robot"], energy["T_object"]]
+    per_book: dict[str, list[np.ndarray]] = {}
     for part in system.parts:
         if part.arm is None:
             continue
         tip = tips[part.arm]
-        if part.kind == "contact":
-            out = part.outputs.start
-            names = part.output_names
-            energy[f"V_contact_{tip}"] = outputs[:, out + names.index("potential")]
-            energy[f"D_contact_{tip}"] = X[:, part.states.start + part.state_names.index("D")]
-            power[f"P_contact_{tip}"] = outputs[:, out + names.index("power")]
-            power[f"P_dissipated_contact_{tip}"] = outputs[:, out + names.index("dissipation")]
-        elif part.kind == "controller":
-            for j, name in enumerate(part.output_names):
-                energy[f"{name}_{tip}"] = outputs[:, part.outputs.start + j]
-            for name in ARM_BOOKS:
-                i = part.states.start + part.state_names.index(name)
-                rate = name.replace("W_", "P_", 1).replace("D_", "P_dissipated_", 1)
-                energy[f"{name}_{tip}"], power[f"{rate}_{tip}"] = X[:, i], dX[:, i]
-    for total in ("V_contact", "D_contact", "W_actuator"):
-        energy[total] = sum(energy[f"{total}_{tip}"] for tip in tips)
 
-    def each(name):
-        return [energy[f"{name}{tip}"] for tip in tips] if name.endswith("_") else [energy[name]]
+        def output(name, part=part):
+            return outputs[:, part.outputs.start + part.output_names.index(name)]
 
-    for domain, book in DOMAINS.items():
-        stored = sum(e for name in book["stored"] for e in each(name))
-        work = sum(sign * e for name, sign in book["work"] for e in each(name))
-        dissipated = sum(e for name in book["dissipated"] for e in each(name))
+        for book in getattr(part.params, "BOOKS", ()):
+            if book.kind == "stored":
+                series = output(book.source)
+            else:
+                i = part.states.start + part.state_names.index(book.source)
+                series = X[:, i]
+                power[f"{book.power}_{tip}"] = output(book.rate) if book.rate else dX[:, i]
+            energy[f"{book.name}_{tip}"] = series
+            sums[book.domain][book.kind].append(book.sign * series)
+            if book.domain == "physical":
+                per_book.setdefault(book.name, []).append(series)
+        for name, source in getattr(part.params, "POWERS", ()):
+            power[f"{name}_{tip}"] = output(source)
+    for name, series in per_book.items():  # each physical book's total over the arms
+        energy[name] = sum(series)
+    zero = np.zeros_like(kinetic)
+    for domain, kinds in sums.items():
+        stored, work, dissipated = (sum(kinds[k], zero) for k in BOOK_TOTALS)
         energy[f"{domain}_stored"], energy[f"{domain}_work"] = stored, work
         energy[f"{domain}_dissipated"] = dissipated
         energy[f"residual_{domain}"] = stored - stored[:1] - work + dissipated
@@ -698,7 +707,7 @@ def collect(
     robot_states = system.part("robot").states.start
     obj = system.part("object").states
     qm = X[:, robot_states : robot_states + robot.nv]
-    q = system.loop.configuration(qm)
+    q = dy.configuration(robot, qm)
     pose, twist = X[:, obj.start : obj.start + 3], X[:, obj.start + 3 : obj.start + 6]
     mom_obj = object_momentum(sc.object, pose, twist)
     mom_robot, tip = samples["momentum"], samples["tip"]

@@ -7,7 +7,7 @@ the dataclasses::
 
     [robot]       urdf, tips, labels
     [initial]     base_x, base_y, base_phi_deg, joints_deg = {name = angle}
-    [controller]  K_c, R_c, M_c, mu, beta, alpha         (ffdock.impedance)
+    [controller]  law, then that law's parameters        (ffdock.controllers)
     [foundation]  M_f, I_f, K_f, R_f                     (ffdock.impedance)
     [force_limit] law, then that law's parameters        (ffdock.impedance)
     [sensor]      tau                                    (ffdock.impedance)
@@ -16,7 +16,8 @@ the dataclasses::
     [trajectory]  t0, t_end, A, R
     [solver]      method, rtol, atol, sample_dt, max_events, max_nfev
 
-A law is chosen by name, ``law = "..."`` (:data:`ffdock.grasp.CONTACT_LAWS`,
+A law is chosen by name, ``law = "..."`` (:data:`ffdock.controllers.CONTROLLER_LAWS`,
+:data:`ffdock.grasp.CONTACT_LAWS`,
 :data:`ffdock.impedance.FORCE_LIMIT_LAWS`), with its own parameters beside it; the
 paper's laws are named ``"paper"`` and are the defaults. ``[adaptive]`` is the
 paper's force-limit law's table under its earlier name (Eqs 14-15: F_lim, K_ini,
@@ -45,12 +46,14 @@ from functools import cache
 from pathlib import Path
 
 from ._data import BUILTIN, data_path
+from .controllers import CONTROLLER_LAWS, check_pairing
 from .errors import InputError, ScenarioError, check_number, show
 from .grasp import CONTACT_LAWS, ContactParams, ObjectParams, PadParams
 from .impedance import (
     FORCE_LIMIT_LAWS,
     AdaptiveGainParams,
     ControllerParams,
+    ControlParams,
     ForceLimitParams,
     FoundationParams,
     SensorParams,
@@ -258,8 +261,12 @@ class Scenario:
     robot: RobotSpec = field(default_factory=lambda: RobotSpec(**_paper_table("robot")))
     """The robot and its arms (default: the paper's, as ``scenarios/paper.toml`` gives them)."""
     initial: InitialConfig = field(default_factory=InitialConfig)
-    controller: ControllerParams = field(default_factory=ControllerParams)
+    controller: ControlParams = field(default_factory=ControllerParams)
+    """The controller law of every arm and its parameters (default: the paper's impedance
+    controller with its virtual foundation, Eqs 1-2 and 10-13)."""
     foundation: FoundationParams = field(default_factory=FoundationParams)
+    """The virtual foundation of the paper's controller (ignored by a controller law that has
+    none: :meth:`notes` says so)."""
     force_limit: ForceLimitParams = field(default_factory=AdaptiveGainParams)
     """The force-limit law of every arm and its parameters (default: the paper's, Eqs 14-15)."""
     sensor: SensorParams = field(default_factory=SensorParams)
@@ -278,10 +285,21 @@ class Scenario:
                     f"got {type(getattr(self, name)).__name__}",
                     f"expected the parameters of one of the laws {list(laws)}",
                 )
+        check_pairing(self.controller, self.force_limit.law)
+
+    def notes(self) -> list[str]:
+        """What of the scenario the run does not use, one line each (printed with it)."""
+        out = []
+        if not self.controller.FOUNDATION:
+            out.append(
+                f"[foundation] is ignored: controller.law = {self.controller.law!r} has no "
+                "virtual foundation"
+            )
+        return out
 
 
 #: Sections whose parameters belong to a law chosen by its ``law`` key.
-_LAWS = {"contact": CONTACT_LAWS, "force_limit": FORCE_LIMIT_LAWS}
+_LAWS = {"contact": CONTACT_LAWS, "force_limit": FORCE_LIMIT_LAWS, "controller": CONTROLLER_LAWS}
 #: The paper's force-limit law's table under its earlier name.
 _ALIAS = ("adaptive", "force_limit", AdaptiveGainParams.law)
 _SECTIONS = {f.name: f for f in dataclasses.fields(Scenario) if f.name != "name"}

@@ -38,10 +38,10 @@ import numpy as np
 
 from . import dynamics as dy
 from ._ext import load
+from .controllers import control_loop
 from .errors import InputError
 from .grasp import CONTACT_OUTPUTS, Face
 from .hybrid import SWITCH_HYSTERESIS
-from .impedance import ARM_BOOKS, ARM_STORED, ClosedLoop
 from .scenario import Scenario
 
 _system = load("_system")
@@ -172,7 +172,7 @@ class DockingSystem:
         self.tip0 = np.array([dy.tip_position(robot, data, self.q0, tip) for tip in robot.tips])
         self.obj0, self.faces, self.squeeze = _grasp_geometry(self.tip0, robot.tips)
         layout, fl, cp, sn = _Layout(), sc.force_limit, sc.contact, sc.sensor
-        nv, nf, d = robot.nv, 3, 2
+        nv, d = robot.nv, 2
         layout.add(
             "robot", None, robot, states=_robot_states(robot, "q") + _robot_states(robot, "v")
         )
@@ -187,16 +187,16 @@ class DockingSystem:
                 outputs=fl.OUTPUTS,
             )  # fmt: skip
             layout.add(
-                "controller", k, sc.controller, states=(*_controller_states(nf, d), *ARM_BOOKS),
-                outputs=ARM_STORED,
+                "controller", k, sc.controller, states=sc.controller.arm_states(d),
+                outputs=sc.controller.STORED,
             )  # fmt: skip
         layout.add("object", None, sc.object, states=OBJECT_STATES)
         self.parts = tuple(layout.parts)
         self.size, self.n_modes = layout.size["states"], layout.size["modes"]
         self.n_guards, self.n_outputs = layout.size["guards"], layout.size["outputs"]
         self.guard_list = tuple(g for part in self.parts for g in _guards(part))
-        self.loop = ClosedLoop(
-            robot, sc.controller, sc.foundation, normals=self.squeeze,
+        self.loop, self._pass = control_loop(
+            sc.controller, robot, sc.foundation, normals=self.squeeze,
             offsets=[p.states.start for p in self.parts_of("controller")], size=self.size,
         )  # fmt: skip
         tr = sc.trajectory
@@ -204,7 +204,8 @@ class DockingSystem:
         limits, contacts = self.parts_of("force_limit"), self.parts_of("contact")
         sensors = self.parts_of("sensor")
         self.kernel = _system.DockingKernel(
-            loop=self.loop.kernel,
+            loop=self.loop,
+            normals=self.squeeze,
             faces=self.faces,
             contacts=tuple(cp.kernel() for _ in range(n)),
             sensors=tuple(sn.kernel() for _ in range(n)),
@@ -226,9 +227,9 @@ class DockingSystem:
             sensor_output=[p.outputs.start for p in sensors],
             limit_output=[p.outputs.start for p in limits],
             controller_output=[p.outputs.start for p in self.parts_of("controller")],
+            n_stored=len(sc.controller.STORED),
             n_output=self.n_outputs,
         )
-        self._pass = self.loop.pinocchio
         self._q = np.zeros(robot.nq)
         self._v = slice(nv, 2 * nv)
         self.nfev = 0
@@ -431,15 +432,6 @@ class DockingSystem:
 def _robot_states(robot: dy.Robot, prefix: str) -> tuple[str, ...]:
     base = ("x", "y", "phi") if robot.root == "planar" else ("x",)
     return tuple(f"{prefix}_{name}" for name in (*base, *robot.joint_names))
-
-
-def _controller_states(nf: int, d: int) -> tuple[str, ...]:
-    axes = ("x", "y", "phi")[:nf]
-    return (
-        *(f"q_f_{a}" for a in axes),
-        *(f"q_f_dot_{a}" for a in axes),
-        *(f"z_{a}" for a in ("x", "y")[:d]),
-    )
 
 
 def _guards(part: Part) -> list[Guard]:

@@ -1,0 +1,137 @@
+"""The arms' controller laws, chosen by name (``[controller] law = ...``).
+
+- ``"paper"`` (:class:`~ffdock.impedance.ControllerParams`, the default): the
+  impedance controller with its virtual foundation of Eqs 1-2 and 10-13
+  (:mod:`ffdock.impedance`), solved with the robot as one closed loop;
+- ``"jacobian_transpose"`` (:class:`JacobianTransposeParams`): the task-space law
+  the paper cites (Papadopoulos), ``tau = J*^T (K_p (x_ref - x) + K_d (v_ref - v))``
+  per arm, with ``J*`` the tip's Generalized Jacobian
+  (:func:`ffdock.dynamics.generalized_jacobian`) and ``x``, ``v`` the tip's measured
+  position and velocity; no virtual foundation (``[foundation]`` is ignored).
+
+A force-limit law that corrects the reference (``force_tracking``) works with either;
+the paper's Eq 14 modulates the foundation, so it pairs with the paper's controller only
+(:meth:`check_pairing`). :func:`control_loop` builds a law's compiled loop
+(:class:`ffdock._impedance.ControlLoop`) for the docking system.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import ClassVar
+
+from . import dynamics as dy
+from ._ext import load
+from .books import Book
+from .errors import NONNEGATIVE, POSITIVE, InputError, check_fields
+from .impedance import ClosedLoop, ControllerParams, ControlParams, FoundationParams
+
+_impedance = load("_impedance")
+
+__all__ = ["CONTROLLER_LAWS", "JacobianTransposeParams", "check_pairing", "control_loop"]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class JacobianTransposeParams(ControlParams):
+    """The transposed-Jacobian task-space controller of every arm, law ``"jacobian_transpose"``.
+
+    ``tau_k = J*_k^T F_k``, ``F_k = K_p (x_ref - x) + K_d (v_ref - v)``: a spring and a
+    damper between the tip and its reference, applied through the joints with the
+    Generalized Jacobian ``J*_k`` of the free-floating robot. Its state per arm is
+    ``z = x_ref - x`` (m), the integral of ``v_ref - v`` from a reference that starts at
+    the tip, then its books. It has no virtual foundation and no gain ``gamma``.
+
+    The default gains hold the ``paper`` manoeuvre with ``force_limit.law =
+    "force_tracking"``: the joints' share of the tip's stiffness and damping, with the
+    arm's effective mass of a few kg, gives a tip mode of about 3 Hz at damping ratio ~0.9.
+    """
+
+    law: ClassVar[str] = "jacobian_transpose"
+    FORCE_LIMITS: ClassVar[tuple[str, ...]] = ("force_tracking",)
+    STORED: ClassVar[tuple[str, ...]] = ("V_controller",)
+    BOOKS: ClassVar[tuple[Book, ...]] = (
+        Book(name="V_controller", domain="controller", kind="stored", source="V_controller",
+             label="controller K_p"),
+        Book(name="W_actuator", domain="physical", kind="work", source="W_actuator",
+             label="actuators into the robot"),
+        Book(name="W_reference", domain="controller", kind="work", source="W_reference",
+             label="reference port"),
+        Book(name="W_measurement", domain="controller", kind="work", source="W_measurement",
+             sign=-1.0, label="measurement port"),
+        Book(name="D_controller", domain="controller", kind="dissipated", source="D_controller",
+             label="controller K_d"),
+    )  # fmt: skip
+
+    K_p: float = 1000.0
+    """Task-space stiffness K_p, N/m (> 0): the spring from the tip to its reference."""
+    K_d: float = 150.0
+    """Task-space damping K_d, N s/m (>= 0): the damper on ``v_ref - v``."""
+
+    def __post_init__(self):
+        check_fields(self, {"K_p": POSITIVE, "K_d": NONNEGATIVE})
+
+    def arm_states(self, d: int) -> tuple[str, ...]:
+        """One arm's states: ``z = x_ref - x``, then its books (work and dissipation, J)."""
+        return (
+            *(f"z_{a}" for a in ("x", "y")[:d]),
+            *(b.source for b in self.BOOKS if b.kind != "stored"),
+        )
+
+
+#: The controller laws a scenario can choose (``[controller] law = ...``), by name.
+CONTROLLER_LAWS: dict[str, type[ControlParams]] = {
+    cls.law: cls for cls in (ControllerParams, JacobianTransposeParams)
+}
+
+
+def check_pairing(controller: ControlParams, force_limit_law: str) -> None:
+    """A one-line :class:`~ffdock.errors.InputError` unless the controller law pairs with the
+    force-limit law ``force_limit_law``, naming the pairings that exist."""
+    if force_limit_law in controller.FORCE_LIMITS:
+        return
+    pairings = "; ".join(
+        f"controller.law = {name!r} with force_limit.law in {list(cls.FORCE_LIMITS)}"
+        for name, cls in CONTROLLER_LAWS.items()
+    )
+    raise InputError(
+        "force_limit.law",
+        f"{force_limit_law!r} has no meaning with controller.law = {controller.law!r}"
+        + (" (it modulates the virtual foundation, which that law does not have)"
+           if force_limit_law == "paper" else ""),
+        f"expected a pairing that exists: {pairings}",
+    )  # fmt: skip
+
+
+def control_loop(
+    controller: ControlParams,
+    robot: dy.Robot,
+    foundation: FoundationParams,
+    *,
+    normals: Sequence[Sequence[float]],
+    offsets: Sequence[int],
+    size: int,
+):
+    """The compiled loop of ``controller``'s law for ``robot``'s arms, whose state blocks
+    start at ``offsets`` in a state of ``size`` entries: ``(kernel, robot_pass)``, the
+    :class:`ffdock._impedance.ControlLoop` and the Pinocchio pass whose live views it reads."""
+    if isinstance(controller, ControllerParams):
+        loop = ClosedLoop(
+            robot, controller, foundation, normals=normals, offsets=offsets, size=size
+        )
+        return loop.kernel, loop.pinocchio
+    if isinstance(controller, JacobianTransposeParams):
+        d = robot.task_dim
+        arms = tuple(
+            _impedance.TransposeArm(d=d, offset=int(o), K_p=controller.K_p, K_d=controller.K_d)
+            for o in offsets
+        )
+        p = dy.RobotPass(robot)
+        kernel = _impedance.TransposeLoop(
+            nv=robot.nv, nb=robot.nb, planar=robot.root == "planar", M=p.M, nle=p.nle,
+            base=p.base, tips=p.tips, arms=arms,
+        )  # fmt: skip
+        return kernel, p
+    raise InputError(
+        "controller", f"got {type(controller).__name__}", f"expected one of {list(CONTROLLER_LAWS)}"
+    )
