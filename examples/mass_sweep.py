@@ -2,7 +2,7 @@
 An object of unknown mass: a sweep over its mass
 ================================================
 
-The controller never reads the object's mass or inertia (MODEL.md section 2): the force
+The controller never reads the object's mass or inertia (readings, section 2): the force
 limit of Eqs 14-15 must hold the gripping force at F_lim = 40 N whatever the object is.
 This example runs the ``paper`` scenario for objects of 1 kg to 100 kg with
 :func:`ffdock.sweep.sweep` (one worker process per run, the Cartesian product of the values

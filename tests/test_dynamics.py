@@ -1,7 +1,7 @@
 """ffdock.dynamics against the paper's Eqs 3-6, finite differences and conservation laws.
 
 The paper's formulas are typed here, independently of the library, as the
-reference. Left arm: MODEL.md section 1 mirrors it, so Eqs 4 and 6 hold with
+reference. Left arm: readings, section 1 mirrors it, so Eqs 4 and 6 hold with
 theta3 -> -theta3 and theta4 -> -theta4; every comparison below applies that
 substitution explicitly.
 """
@@ -111,7 +111,7 @@ configs = st.tuples(positions, positions, angles, angles, angles, angles, angles
 
 def test_tip_positions_at_table_I_angles(robot):
     # Paper, Section 4: initial tips (0.5932, 0.4718) and, by the mirror symmetry
-    # MODEL.md adopts, (-0.5932, 0.4718). Tolerance 1e-4 m: the paper's 4 decimals.
+    # the readings adopt (section 1), (-0.5932, 0.4718). Tolerance 1e-4 m: the paper's 4 decimals.
     data = robot.data()
     q = q_of(robot, 0, 0, 0, *np.radians([30, 35, 30, 35]))
     np.testing.assert_allclose(

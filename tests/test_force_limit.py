@@ -266,7 +266,7 @@ def test_csv_keeps_the_papers_references(grid):
     for x, y in ((x_R, y_R), (x_L, y_L)):
         np.testing.assert_allclose(x - x[0], dx, rtol=0, atol=1e-12)
         np.testing.assert_allclose(y - y[0], dy, rtol=0, atol=1e-12)
-    # The tips of Table I (Eqs 3-4, MODEL.md: r = 0.12 m, the left arm mirrored).
+    # The tips of Table I (Eqs 3-4, readings, section 1: r = 0.12 m, the left arm mirrored).
     assert (x_R[0], y_R[0]) == pytest.approx((0.5932, 0.4719), abs=2e-4)
     assert (x_L[0], y_L[0]) == pytest.approx((-0.5932, 0.4719), abs=2e-4)
 

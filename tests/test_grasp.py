@@ -1,4 +1,4 @@
-"""ffdock.grasp against MODEL.md section 2: the gripper/pad contact and the floating object.
+"""ffdock.grasp against readings, section 2: the gripper/pad contact and the floating object.
 
 The contact geometry is re-derived here from positions alone (compression
 ``delta = w/2 - (p_tip - p_obj) . n``, tangential offset ``s = (p_tip - p_obj) . t``,
@@ -46,7 +46,7 @@ def face(half_width, side):
 
 
 def geometry(tip, pose, half_width, side):
-    """(delta, s) from positions only: the test's own reading of MODEL.md section 2."""
+    """(delta, s) from positions only: the test's own reading of readings, section 2."""
     n, t = face_frame(pose[2], side)
     r = np.asarray(tip) - np.asarray(pose[:2])
     return half_width - r @ n, r @ t
@@ -64,7 +64,7 @@ speed = st.floats(-2.0, 2.0, allow_nan=False)
 
 
 def typed_normal(params, delta, delta_dot):
-    """The normal law in contact, typed: MODEL.md section 2, and Hunt and Crossley (1975)."""
+    """The normal law in contact, typed: readings, section 2, and Hunt and Crossley (1975)."""
     if isinstance(params, ContactParams):
         return params.K_g * delta + params.R_g * delta_dot
     return params.K * delta**params.n + params.lam * delta**params.n * delta_dot
@@ -103,7 +103,7 @@ def contact_states(draw):
 @settings(max_examples=300, deadline=None)
 @given(contact_states())
 def test_no_force_without_penetration_and_never_pulling(state):
-    # MODEL.md section 2: F = max(0, K_g delta + R_g delta_dot) while delta > 0, else 0;
+    # readings, section 2: F = max(0, K_g delta + R_g delta_dot) while delta > 0, else 0;
     # Hunt and Crossley likewise with F = max(0, K delta^n + lambda delta^n delta_dot).
     params, tip, body, half, side = state
     free = contact_force(params, tip, body, face(half, side))

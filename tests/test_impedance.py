@@ -1,7 +1,7 @@
 """ffdock.impedance against the paper's Eqs 1-2, 5-6, 12-15 and conservation laws.
 
 The paper's formulas are typed here, independently of the library, as the
-reference (MODEL.md section 3 fixes the reading). Left arm: MODEL.md section 1
+reference (readings, section 3 fixes the reading). Left arm: readings, section 1
 mirrors it, so Eqs 4, 6, 11 and 13 hold with theta3 -> -theta3 and
 theta4 -> -theta4; every comparison below applies that substitution explicitly.
 Every random draw is seeded.
@@ -26,7 +26,7 @@ from ffdock import impedance as imp
 
 # One-DOF model (urdf/one_dof_space_robot.urdf): vehicle and link masses, kg.
 M_V, M_P = 200.0, 15.68
-# Planar robot geometry (MODEL.md section 1), m.
+# Planar robot geometry (readings, section 1), m.
 R_BASE, L1, L2, L3, L4 = 0.12, 0.4, 0.3, 0.4, 0.3
 TABLE_I = np.radians([30, 35, 30, 35])  # theta1..theta4
 OMEGA = np.logspace(-2, 2, 200)  # rad/s

@@ -1,4 +1,4 @@
-"""ffdock.scenario: the shipped scenarios equal Tables I-II and MODEL.md section 4;
+"""ffdock.scenario: the shipped scenarios equal Tables I-II and readings, section 4;
 TOML files, overrides and plain dicts are validated with messages that name the
 file, the ``section.key`` and what is accepted.
 """
@@ -62,7 +62,7 @@ def test_paper_scenario_is_tables_i_and_ii_and_equals_the_defaults():
     assert (s.object.mass, s.object.inertia) == (10.0, 1.0)
     g = s.contact
     assert (g.K_g, g.R_g, g.K_p, g.R_p) == (100.0, 10.0, 1000.0, 100.0)
-    # Eqs 16-19 with MODEL.md section 4's speeds.
+    # Eqs 16-19 with readings, section 4's speeds.
     t = s.trajectory
     assert (t.t0, t.t_end, t.A, t.R) == (2.0, 2.75, 0.21, 0.10)
     assert t.omega == math.pi / 0.75

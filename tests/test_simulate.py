@@ -1,4 +1,4 @@
-"""ffdock.simulate: the paper's grasp and docking manoeuvre (MODEL.md sections 2, 4, 5).
+"""ffdock.simulate: the paper's grasp and docking manoeuvre (readings, sections 2, 4, 5).
 
 What a run must show (Figs 8-15): both gripping forces reach F_lim = 40 N during
 the grasp and stay near it while docking, the tips follow their references, the
@@ -89,7 +89,7 @@ def check_force_picture(result: Result, label: str):
 def test_paper_forces_reach_f_lim_before_t0_and_stay_in_band_while_docking(paper_run):
     check_force_picture(paper_run, "paper")
     # The force is built up by the squeeze, from zero: the tips touch the object
-    # with zero force at t = 0 (MODEL.md section 2).
+    # with zero force at t = 0 (readings, section 2).
     np.testing.assert_array_equal(paper_run.force[0], 0.0)
 
 
@@ -103,7 +103,7 @@ def test_paper_forces_reach_f_lim_before_t0_and_stay_in_band_while_docking(paper
     ids=["mass_2kg", "mass_50kg", "stiff_gripper"],
 )
 def test_force_picture_holds_for_unknown_object_mass_and_stiff_gripper(name, overrides):
-    # The controller never reads the object's mass (MODEL.md section 2): the same
+    # The controller never reads the object's mass (readings, section 2): the same
     # band must hold for a 5 x lighter and a 5 x heavier object.
     scenario = load_scenario(name, overrides)
     check_force_picture(simulate(scenario), f"{name} {overrides}")
@@ -423,7 +423,7 @@ def test_save_writes_csv_npz_and_summary(paper_run, tmp_path):
 
 
 def test_a_much_stiffer_gripper_defeats_the_force_limit_as_the_readme_reports():
-    # MODEL.md section 4: K_g = 1e4 N/m is past what this controller can hold; the
+    # readings, section 4: K_g = 1e4 N/m is past what this controller can hold; the
     # README reports it. Pinned here so that the report changes when the behaviour does.
     r = simulate(load_scenario("stiff_gripper", {"contact.K_g": 1e4}))
     assert r.status == "ok"

@@ -183,7 +183,7 @@ def test_mass_sweep_has_seven_rows_all_run_and_each_verdict_follows_its_figures(
     code, out, stdout, stderr = mass_sweep
     rows = read_rows(out / "sweep.csv")
     assert [float(r["object.mass"]) for r in rows] == MASSES
-    # Every run finishes: the controller never reads the object's mass (MODEL.md section 2)
+    # Every run finishes: the controller never reads the object's mass (readings, section 2)
     # and the paper's gains hold 1 to 100 kg (as the paper run at 10 kg and the 2 and 50 kg
     # runs of tests/test_simulate.py show for three of them).
     assert [r["status"] for r in rows] == ["ok"] * len(MASSES), [r["reason"] for r in rows]

@@ -2,9 +2,9 @@
 
 The oracle (:func:`oracle_rhs`) is written here from the equations, not from
 ffdock's code: Pinocchio's M, h and the tips' Jacobians (``pinocchio`` called
-directly), the contact laws typed from MODEL.md section 2 (and Hunt and
+directly), the contact laws typed from readings, section 2 (and Hunt and
 Crossley's), Eqs 14-15, Eqs 16-19, Eqs 12-13 for the foundation, and the closed
-loop of MODEL.md section 3 assembled as one (nv + n_arms (nf + d))-square system
+loop of readings, section 3 assembled as one (nv + n_arms (nf + d))-square system
 and solved whole by LU. The simulator eliminates the robot's rows by a Cholesky
 factorisation of M and solves the efforts' Schur complement (ffdock._impedance):
 two backward-stable solves of one system, so they agree to round-off times its
@@ -56,7 +56,7 @@ def cross(a, b):
 
 
 def normal_law(contact, delta, delta_dot):
-    """The normal force (N) of the scenario's contact law, typed (MODEL.md section 2)."""
+    """The normal force (N) of the scenario's contact law, typed (readings, section 2)."""
     if contact.law == "paper":  # F = max(0, K_g delta + R_g delta_dot)
         return max(0.0, contact.K_g * delta + contact.R_g * delta_dot)
     # Hunt and Crossley: F = max(0, K delta^n + lambda delta^n delta_dot), sign-continued.
@@ -87,7 +87,7 @@ def oracle_rhs(system, t, x, mode):
     obj = system.part("object").states.start
     pose, twist = x[obj : obj + 3], x[obj + 3 : obj + 6]
     dx = np.zeros(system.size)
-    # Contacts: the tips against their faces (MODEL.md section 2), forces on the tips.
+    # Contacts: the tips against their faces (readings, section 2), forces on the tips.
     forces, gammas, arms = [], [], []
     for k in range(n):
         face = system.faces[k]
@@ -350,7 +350,7 @@ def test_the_paper_system_has_the_layout_its_parts_imply():
 
 
 def test_the_grasp_geometry_is_the_papers_object_for_two_arms():
-    """MODEL.md section 2: midway between the tips, x-axis along their line, width their distance."""
+    """readings, section 2: midway between the tips, x-axis along their line, width their distance."""
     system = DockingSystem(load_scenario("paper"))
     tips = system.tip0
     axis = tips[0] - tips[1]

@@ -2,7 +2,7 @@
 <!--
   Two-DOF dual-arm planar free-floating space robot of Kumar et al.,
   "Docking Operation by Two DOF Dual Arm Planar Cooperative Space Robot".
-  Numbers from Table II; reading of the gaps from MODEL.md section 1:
+  Numbers from Table II; reading of the gaps from readings, section 1:
   - base_joint is planar (x, y, phi in the world plane), no attitude control;
   - the base link origin is the base centre of mass (X_CM, Y_CM of Eq 3);
   - shoulders at +r / -r on the base x-axis, r = 0.12 m;

@@ -1,6 +1,6 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True
 # cython: initializedcheck=False
-"""The contact laws and the floating object, compiled: the one text of each (MODEL.md section 2).
+"""The contact laws and the floating object, compiled: the one text of each (readings, section 2).
 
 Each law is a ``cdef`` method that the simulator's right-hand side
 (:mod:`ffdock._system`) calls in C, and each class also has a Python method
@@ -221,7 +221,7 @@ cdef class ContactLaw:
 
 
 cdef class PaperContact(ContactLaw):
-    """The paper's gripper (MODEL.md section 2): ``F = max(0, K_g delta + R_g delta_dot)``.
+    """The paper's gripper (readings, section 2): ``F = max(0, K_g delta + R_g delta_dot)``.
 
     In contact while ``switch = min(K_g delta, K_g delta + R_g delta_dot) > 0``: both
     the spring's compression and the spring-damper force are positive.
@@ -287,7 +287,7 @@ cdef class HuntCrossleyContact(ContactLaw):
 
 
 cdef class RigidBody:
-    """The floating object: a free planar rigid body (MODEL.md section 2).
+    """The floating object: a free planar rigid body (readings, section 2).
 
     Parameters
     ----------

@@ -2,7 +2,7 @@
 # cython: initializedcheck=False
 """The impedance controller, the virtual foundation and the force-limit laws, compiled.
 
-The one text of MODEL.md section 3 (and of each arm's force sensor); :mod:`ffdock.impedance`
+The one text of readings, section 3 (and of each arm's force sensor); :mod:`ffdock.impedance`
 exposes it and the docking system's right-hand side (:mod:`ffdock._system`) runs it.
 
 Per arm ``k`` (:class:`ImpedanceArm`), in the world frame and task dimension ``d``:
@@ -25,7 +25,7 @@ The closed loop (:class:`LoopKernel`)
 -------------------------------------
 ``M_c e_dot`` holds accelerations, so the robot's, the foundations' and the
 efforts' equations are solved together (``gamma`` held: its rate is neglected
-there, MODEL.md section 3). With ``nu_k = -mu u_k``:
+there, readings, section 3). With ``nu_k = -mu u_k``:
 
 - robot: ``M v_dot + S nu = -h + J^T f``, ``S = [0; J_theta^T]``;
 - foundation ``k``: ``M_F q_f_ddot + C_k nu_k = b_q,k = -K_F q_f - R_F q_f_dot``,
@@ -152,7 +152,7 @@ cdef class ForceLimitLaw:
 
 
 cdef class PaperForceLimit(ForceLimitLaw):
-    """The paper's adaptive gain, Eqs 14-15 (MODEL.md section 3).
+    """The paper's adaptive gain, Eqs 14-15 (readings, section 3).
 
     ``gamma = 1 - swi [K_ini + K_GP (F - F_lim) + K_GI Y]`` and
     ``Y_dot = -tau_r Y + swi (F - F_lim)`` with ``swi`` its one mode (1: force
@@ -244,7 +244,7 @@ cdef class ForceTrackingLimit(ForceLimitLaw):
 
 
 cdef class ImpedanceArm:
-    """One arm's impedance controller with its virtual foundation (MODEL.md section 3).
+    """One arm's impedance controller with its virtual foundation (readings, section 3).
 
     Its state block, at ``offset``: the foundation pose ``q_f`` (``nf``), its
     velocity (``nf``), the error integral ``z`` (``d``), then its energy books

@@ -38,7 +38,7 @@ from ffdock._impedance cimport N_ARM_STORED
 
 
 cdef class PaperPath:
-    """The manoeuvre of Eqs 16-19 (MODEL.md section 4): the tips' reference velocities.
+    """The manoeuvre of Eqs 16-19 (readings, section 4): the tips' reference velocities.
 
     Phase 0 (grasp, ``t < t0``): each tip moves along its squeeze direction at
     ``A``. Phase 1 (dock): every tip moves at ``(R cos(omega tau), R sin(omega tau))``,

@@ -1,4 +1,4 @@
-"""The floating object and the tip-object contact laws (MODEL.md section 2).
+"""The floating object and the tip-object contact laws (readings, section 2).
 
 The object is a free planar rigid body (mass M_b, inertia I_b). Each arm
 presses one flat face of it (:class:`Face`): compression

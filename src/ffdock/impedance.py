@@ -1,6 +1,6 @@
 """Impedance control with a virtual foundation in the controller domain (Eqs 1-2, 10-15).
 
-The controller of each arm (MODEL.md section 3), in the inertial frame and task
+The controller of each arm (readings, section 3), in the inertial frame and task
 dimension ``d`` (2 in the plane, 1 for the one-DOF model of Fig 1):
 
 - measured tip velocity ``v_m = J_theta theta_dot + alpha J_base v_base``;
@@ -14,7 +14,7 @@ dimension ``d`` (2 in the plane, 1 for the one-DOF model of Fig 1):
 The ``M_c e_dot`` term contains accelerations. :class:`ClosedLoop` realises it
 exactly by solving the robot's, the foundations' and the efforts' equations
 together, one linear system per evaluation; ``gamma`` is held constant inside
-that term (its rate is neglected there, MODEL.md section 3).
+that term (its rate is neglected there, readings, section 3).
 
 What sets ``gamma`` is a *force-limit law*, chosen by name in a scenario
 (``[force_limit] law = ...``, :data:`FORCE_LIMIT_LAWS`): the paper's adaptive
@@ -86,7 +86,7 @@ __all__ = [
 class ControllerParams:
     """Impedance controller ``C(s) = (M_c s^2 + R_c s + K_c) / s`` and its gains (Table II).
 
-    Table II lists the controller in rotational units (N m/rad); MODEL.md reads
+    Table II lists the controller in rotational units (N m/rad); the readings (section 3) read
     them as the task-space values below, the same numbers in N/m, N s/m and kg.
     """
 
@@ -131,7 +131,7 @@ class FoundationParams:
     """The virtual foundation in the controller domain (Table II), one per arm.
 
     In the plane it is a body (x_f, y_f, phi_f); the translational and the
-    rotational spring and damper use the same numbers (MODEL.md section 3).
+    rotational spring and damper use the same numbers (readings, section 3).
     """
 
     M_f: float = 10.0
@@ -209,7 +209,7 @@ class AdaptiveGainParams(ForceLimitParams):
     ``Y_dot = -tau_r Y + swi(F, F_lim) (F - F_lim)``, ``tau_r = K_tau / R_tau``.
     Law ``"paper"``: its state is ``Y`` (N s), its mode ``swi`` (1: force control
     on), switched where ``F - F_lim`` crosses zero; ``Y`` is reset to 0 when
-    force control stops (MODEL.md section 3).
+    force control stops (readings, section 3).
     """
 
     law: ClassVar[str] = "paper"

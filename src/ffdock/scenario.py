@@ -176,16 +176,16 @@ class InitialConfig:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Trajectory:
-    """The manoeuvre of Eqs 16-19 (MODEL.md section 4)."""
+    """The manoeuvre of Eqs 16-19 (readings, section 4)."""
 
     t0: float = 2.0
     """End of the grasp phase and start of docking t0, s."""
     t_end: float = 2.75
     """End of the docking phase, s; omega = pi / (t_end - t0)."""
     A: float = 0.21
-    """Grasp squeeze speed A of each tip towards the object, m/s (not in the paper; MODEL.md section 4)."""
+    """Grasp squeeze speed A of each tip towards the object, m/s (not in the paper; readings, section 4)."""
     R: float = 0.10
-    """Docking speed R of both tips along the half circle, m/s (not in the paper; MODEL.md section 4)."""
+    """Docking speed R of both tips along the half circle, m/s (not in the paper; readings, section 4)."""
 
     def __post_init__(self):
         check_number("trajectory.t0", self.t0, low=0.0, low_open=True)
@@ -247,7 +247,7 @@ class SolverSettings:
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Scenario:
-    """Everything one run needs; defaults are the paper's (Tables I and II, MODEL.md)."""
+    """Everything one run needs; defaults are the paper's (Tables I and II, and the readings)."""
 
     name: str = "paper"
     """Label for outputs."""

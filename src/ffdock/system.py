@@ -18,7 +18,7 @@ parts, in one order: the robot, then arm by arm its contact, sensor, force-limit
 law and controller, then the object. The part's compiled kernels are composed by
 :class:`ffdock._system.DockingKernel`, which runs the right-hand side.
 
-The grasp geometry at ``t = 0`` (MODEL.md section 2, for any number of arms):
+The grasp geometry at ``t = 0`` (readings, section 2, for any number of arms):
 the object is at rest, centred at the centroid of the tips, its x-axis along
 the outward normal of the first arm's face; each arm presses a flat face whose
 outward normal points from the centre to that arm's tip and whose plane passes
