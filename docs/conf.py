@@ -38,6 +38,15 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.intersphinx",
     "sphinx.ext.mathjax",
+    # MathJax served from the build itself, so that equations render with no network: the
+    # package ships MathJax 3 whole (tex-chtml.js, the TeX extensions it loads on demand, the
+    # CHTML output's woff-v2 fonts, the menu and the accessibility modules) and copies it to
+    # _static/mathjax/, pointing mathjax_path there. Chosen over math rendered at build time:
+    # SVG (sphinx.ext.imgmath) needs a LaTeX installation; MathML from latex2mathml prints
+    # the & of an aligned block as a character and a \tag's number inline after the formula,
+    # and leaves the browser to draw with whatever math font the system has, where MathJax
+    # sets aligned blocks and numbers as TeX does, in its own fonts, alike everywhere.
+    "sphinx-mathjax-offline",
     "sphinx.ext.viewcode",
     "numpydoc",
     "sphinx_gallery.gen_gallery",

@@ -195,6 +195,63 @@ def test_the_docking_page_in_chromium_loads_every_image(site):
     assert frame
 
 
+#: The theory pages, each with equations (typed here, not read from the docs' sources).
+THEORY_PAGES = ("dynamics", "impedance", "force_limit", "stiff_grippers", "contact", "docking",
+                "energy", "readings")  # fmt: skip
+#: TeX a page shows when its equations are not typeset.
+_TEX = re.compile(r"\\(?:begin|end|frac|tfrac|dot|mathrm|left|right|tag|theta|gamma)\b|\\[\[(]")
+
+
+@pytest.mark.parametrize("name", THEORY_PAGES)
+def test_theory_page_renders_its_equations_in_chromium_with_no_network(site, name):
+    from playwright.sync_api import sync_playwright
+
+    chromium = replay_browser.chromium_for_test()
+    path = site / "theory" / f"{name}.html"
+    # Every formula of the page's HTML, as Sphinx wrote it: each becomes one typeset equation.
+    formulas = path.read_text(encoding="utf-8").count('class="math notranslate nohighlight"')
+    assert formulas > 0, f"{name}.html has no equations"
+    refused, failed, loaded = [], [], []
+
+    def local_only(route):
+        if route.request.url.startswith("file:"):
+            route.continue_()
+        else:
+            refused.append(route.request.url)
+            route.abort()
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=replay_browser.CHROMIUM_ARGS)
+        try:
+            page = browser.new_page()
+            page.route("**/*", local_only)
+            page.on("requestfailed", lambda r: failed.append(f"{r.url}: {r.failure}"))
+            page.on("requestfinished", lambda r: loaded.append(r.url))
+            page.goto(path.as_uri(), wait_until="load")
+            # MathJax's startup promise settles once the page is typeset (it rejects, failing
+            # the test, if a file it needs cannot be loaded).
+            page.wait_for_function(
+                "window.MathJax?.startup?.promise !== undefined", timeout=replay_browser.TIMEOUT_MS
+            )
+            page.evaluate("MathJax.startup.promise")
+            typeset = page.evaluate("document.querySelectorAll('mjx-container').length")
+            errors = page.evaluate("document.querySelectorAll('mjx-merror').length")
+            fonts = page.evaluate(
+                "Array.from(document.fonts).filter(f => f.status === 'loaded').map(f => f.family)"
+            )
+            text = page.evaluate("document.body.innerText")
+        finally:
+            browser.close()
+    assert not refused, f"{name}.html asked the network for {refused}"
+    assert not failed, f"{name}.html could not load {failed}"
+    assert typeset == formulas and errors == 0
+    assert not _TEX.findall(text), f"TeX left in {name}.html: {_TEX.findall(text)[:5]}"
+    # MathJax and its fonts came from the site itself.
+    assert any(u.endswith("/_static/mathjax/tex-chtml.js") for u in loaded)
+    assert any(u.endswith(".woff") and "/_static/mathjax/" in u for u in loaded)
+    assert "MJXTEX" in fonts
+
+
 def test_mass_sweep_example_matches_runs_simulated_here(tmp_path, capsys):
     spec = importlib.util.spec_from_file_location("mass_sweep", ROOT / "examples" / "mass_sweep.py")
     example = importlib.util.module_from_spec(spec)
