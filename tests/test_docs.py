@@ -15,6 +15,7 @@ and its table checked against runs simulated here.
 from __future__ import annotations
 
 import csv
+import html
 import html.parser
 import importlib
 import importlib.util
@@ -175,6 +176,30 @@ def test_simulate_api_page_documents_simulate_with_its_sections(site):
     assert 'href="result.html#ffdock.result.Result"' in text
 
 
+def test_landing_page_shows_the_two_commands_a_figure_and_the_replay(site):
+    page = _Page(site / "index.html")
+    text = page.path.read_text(encoding="utf-8")
+    readme = (ROOT / "README.md").read_text()
+    commands = re.findall(r"^    (python3 -m venv .*)$", readme, flags=re.M)[:2]
+    assert len(commands) == 2
+    # The page's code blocks as a reader sees them (highlighting's markup taken out).
+    blocks = [
+        html.unescape(re.sub(r"<[^>]+>", "", b)).strip()
+        for b in re.findall(r"<pre>(.*?)</pre>", text, flags=re.S)
+    ]
+    assert blocks[:2] == commands  # the README's two commands, first on the page
+    (figure,) = [img for img in page.images if "fig15" in img["src"]]
+    assert _is_picture(page.local(figure["src"]))
+    (frame,) = page.iframes
+    replay = page.local(frame["src"])
+    assert replay.is_file()
+    commands = replay_browser.page_commands(replay.read_text(encoding="utf-8"))
+    assert any(c.get("type") == "set_animation" for c in commands)  # the run, animated
+    for target in ("getting_started.html", "theory/index.html", "auto_examples/index.html",
+                   "api/index.html", "benchmarks.html", "development.html"):  # fmt: skip
+        assert target in page.links, target
+
+
 def test_the_docking_page_in_chromium_loads_every_image(site):
     from playwright.sync_api import sync_playwright
 
@@ -247,8 +272,9 @@ def test_theory_page_renders_its_equations_in_chromium_with_no_network(site, nam
     assert typeset == formulas and errors == 0
     assert not _TEX.findall(text), f"TeX left in {name}.html: {_TEX.findall(text)[:5]}"
     # MathJax and its fonts came from the site itself.
-    assert any(u.endswith("/_static/mathjax/tex-chtml.js") for u in loaded)
-    assert any(u.endswith(".woff") and "/_static/mathjax/" in u for u in loaded)
+    files = [u.split("?")[0] for u in loaded]  # without Sphinx's ?v= cache-busting query
+    assert any(f.endswith("/_static/mathjax/tex-chtml.js") for f in files)
+    assert any(f.endswith(".woff") and "/_static/mathjax/" in f for f in files)
     assert "MJXTEX" in fonts
 
 

@@ -58,7 +58,7 @@ def grid_id(combo) -> str:
 
 
 def typed_law(p: ForceTrackingParams, F: float, F_rate: float, c: float):
-    """The law's equations as the README states them: (gamma, c_dot, v_corr, a_corr, guard)."""
+    """The law's equations as the theory page states them: (gamma, c_dot, v_corr, a_corr, guard)."""
     F_d = p.F_lim + p.F_margin
     u = (F_d - F) / (p.R_A * p.v_max)
     c_dot = (1.0 - c) / p.T_s

@@ -424,7 +424,7 @@ def test_save_writes_csv_npz_and_summary(paper_run, tmp_path):
 
 def test_a_much_stiffer_gripper_defeats_the_force_limit_as_the_readme_reports():
     # readings, section 4: K_g = 1e4 N/m is past what this controller can hold; the
-    # README reports it. Pinned here so that the report changes when the behaviour does.
+    # readings page reports it. Pinned here so that the report changes when the behaviour does.
     r = simulate(load_scenario("stiff_gripper", {"contact.K_g": 1e4}))
     assert r.status == "ok"
     dock = r.phase == "dock"
