@@ -1,7 +1,7 @@
 """Hatchling build hook: compile ffdock's Cython extensions (the physics) into the wheel.
 
-``pip install .`` runs it (Cython, setuptools and SciPy are build requirements
-in ``pyproject.toml``; a C compiler and the Python headers must be there).
+``pip install .`` runs it (a C compiler and the Python headers must be there; the hook
+asks pip for Cython, setuptools and SciPy when it compiles).
 ``python hatch_build.py`` builds the extensions in place, into ``src/ffdock/``,
 for a checkout used from ``PYTHONPATH=src``; an editable install does the same.
 
@@ -20,7 +20,7 @@ A second ``pip install .`` of the same sources (the README's second command, in 
 and pip is not even asked for Cython, setuptools and SciPy: :meth:`CythonBuildHook.dependencies`
 names them only when there is nothing to reuse. The Cython version is not in the key, since
 the key must be known before Cython is installed; what it generates from the same sources
-behaves the same. The newest :data:`KEEP` builds are kept.
+behaves the same. The :data:`KEEP` builds made or reused last are kept.
 """
 
 from __future__ import annotations
@@ -75,10 +75,11 @@ def cached_build(root: Path) -> Path | None:
 def build_cached(root: Path) -> Path:
     """The folder holding the built modules: the cached build, else a new one stored there.
 
-    A checkout that cannot be written to builds in a temporary folder (kept until exit).
+    A checkout that cannot be written to builds in the system's temporary folder instead.
     """
     found = cached_build(root)
     if found is not None:
+        os.utime(found)  # the newest use: kept by _prune
         return found
     cache = root / CACHE
     try:
@@ -106,7 +107,7 @@ def build_cached(root: Path) -> Path:
 
 
 def _prune(cache: Path) -> None:
-    """Remove all but the :data:`KEEP` newest builds."""
+    """Remove all but the :data:`KEEP` builds made or reused last."""
     builds = sorted(
         (p for p in cache.iterdir() if p.is_dir() and not p.name.startswith("building-")),
         key=lambda p: p.stat().st_mtime,

@@ -188,3 +188,23 @@ def test_only_the_newest_builds_are_kept(hook):
 def test_the_build_asks_pip_only_for_hatchling():
     requires = tomllib.loads((ROOT / "pyproject.toml").read_text())["build-system"]["requires"]
     assert [r.split(">=")[0] for r in requires] == ["hatchling"]
+
+
+def test_a_build_reused_is_kept_before_one_unused(hook):
+    module, root = hook
+    pyx = root / "src" / "ffdock" / "_system.pyx"
+    original = pyx.read_text()
+    texts = [original + f"\n# version {k}\n" for k in range(module.KEEP + 1)]
+    keys = []
+    for k, text in enumerate(texts[: module.KEEP]):
+        pyx.write_text(text)
+        module.build_in_place(root)
+        keys.append(module.cache_key(root))
+        os.utime(root / module.CACHE / keys[-1], (k + 1e9, k + 1e9))  # oldest first
+    pyx.write_text(texts[0])
+    module.build_in_place(root)  # reused: now the newest use
+    assert len(module.compiled) == module.KEEP
+    pyx.write_text(texts[-1])
+    module.build_in_place(root)  # one more build: the least recently used one goes
+    kept = {p.name for p in (root / module.CACHE).iterdir()}
+    assert kept == {keys[0], *keys[2:], module.cache_key(root)}
