@@ -15,6 +15,7 @@ and its table checked against runs simulated here.
 from __future__ import annotations
 
 import csv
+import html
 import html.parser
 import importlib
 import importlib.util
@@ -176,6 +177,30 @@ def test_simulate_api_page_documents_simulate_with_its_sections(site):
     assert 'href="result.html#ffdock.result.Result"' in text
 
 
+def test_landing_page_shows_the_two_commands_a_figure_and_the_replay(site):
+    page = _Page(site / "index.html")
+    text = page.path.read_text(encoding="utf-8")
+    readme = (ROOT / "README.md").read_text()
+    commands = re.findall(r"^    (python3 -m venv .*)$", readme, flags=re.M)[:2]
+    assert len(commands) == 2
+    # The page's code blocks as a reader sees them (highlighting's markup taken out).
+    blocks = [
+        html.unescape(re.sub(r"<[^>]+>", "", b)).strip()
+        for b in re.findall(r"<pre>(.*?)</pre>", text, flags=re.S)
+    ]
+    assert blocks[:2] == commands  # the README's two commands, first on the page
+    (figure,) = [img for img in page.images if "fig15" in img["src"]]
+    assert _is_picture(page.local(figure["src"]))
+    (frame,) = page.iframes
+    replay = page.local(frame["src"])
+    assert replay.is_file()
+    commands = replay_browser.page_commands(replay.read_text(encoding="utf-8"))
+    assert any(c.get("type") == "set_animation" for c in commands)  # the run, animated
+    for target in ("getting_started.html", "theory/index.html", "auto_examples/index.html",
+                   "api/index.html", "benchmarks.html", "development.html"):  # fmt: skip
+        assert target in page.links, target
+
+
 def test_the_docking_page_in_chromium_loads_every_image(site):
     from playwright.sync_api import sync_playwright
 
@@ -194,6 +219,64 @@ def test_the_docking_page_in_chromium_loads_every_image(site):
     loaded = {alt for alt, complete, width in images if complete and width > 0}
     assert {name.removesuffix(".png") for name in PAPER_FIGURES} <= loaded
     assert frame
+
+
+#: The theory pages, each with equations (typed here, not read from the docs' sources).
+THEORY_PAGES = ("dynamics", "impedance", "force_limit", "stiff_grippers", "contact", "docking",
+                "energy", "readings")  # fmt: skip
+#: TeX a page shows when its equations are not typeset.
+_TEX = re.compile(r"\\(?:begin|end|frac|tfrac|dot|mathrm|left|right|tag|theta|gamma)\b|\\[\[(]")
+
+
+@pytest.mark.parametrize("name", THEORY_PAGES)
+def test_theory_page_renders_its_equations_in_chromium_with_no_network(site, name):
+    from playwright.sync_api import sync_playwright
+
+    chromium = replay_browser.chromium_for_test()
+    path = site / "theory" / f"{name}.html"
+    # Every formula of the page's HTML, as Sphinx wrote it: each becomes one typeset equation.
+    formulas = path.read_text(encoding="utf-8").count('class="math notranslate nohighlight"')
+    assert formulas > 0, f"{name}.html has no equations"
+    refused, failed, loaded = [], [], []
+
+    def local_only(route):
+        if route.request.url.startswith("file:"):
+            route.continue_()
+        else:
+            refused.append(route.request.url)
+            route.abort()
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=chromium, args=replay_browser.CHROMIUM_ARGS)
+        try:
+            page = browser.new_page()
+            page.route("**/*", local_only)
+            page.on("requestfailed", lambda r: failed.append(f"{r.url}: {r.failure}"))
+            page.on("requestfinished", lambda r: loaded.append(r.url))
+            page.goto(path.as_uri(), wait_until="load")
+            # MathJax's startup promise settles once the page is typeset (it rejects, failing
+            # the test, if a file it needs cannot be loaded).
+            page.wait_for_function(
+                "window.MathJax?.startup?.promise !== undefined", timeout=replay_browser.TIMEOUT_MS
+            )
+            page.evaluate("MathJax.startup.promise")
+            typeset = page.evaluate("document.querySelectorAll('mjx-container').length")
+            errors = page.evaluate("document.querySelectorAll('mjx-merror').length")
+            fonts = page.evaluate(
+                "Array.from(document.fonts).filter(f => f.status === 'loaded').map(f => f.family)"
+            )
+            text = page.evaluate("document.body.innerText")
+        finally:
+            browser.close()
+    assert not refused, f"{name}.html asked the network for {refused}"
+    assert not failed, f"{name}.html could not load {failed}"
+    assert typeset == formulas and errors == 0
+    assert not _TEX.findall(text), f"TeX left in {name}.html: {_TEX.findall(text)[:5]}"
+    # MathJax and its fonts came from the site itself.
+    files = [u.split("?")[0] for u in loaded]  # without Sphinx's ?v= cache-busting query
+    assert any(f.endswith("/_static/mathjax/tex-chtml.js") for f in files)
+    assert any(f.endswith(".woff") and "/_static/mathjax/" in f for f in files)
+    assert "MJXTEX" in fonts
 
 
 def test_mass_sweep_example_matches_runs_simulated_here(tmp_path, capsys):

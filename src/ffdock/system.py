@@ -18,11 +18,11 @@ parts, in one order: the robot, then arm by arm its contact, sensor, force-limit
 law and controller, then the object. The part's compiled kernels are composed by
 :class:`ffdock._system.DockingKernel`, which runs the right-hand side.
 
-The grasp geometry at ``t = 0`` (MODEL.md section 2, for any number of arms):
+The grasp geometry at ``t = 0`` (readings, section 2, for any number of arms):
 the object (at rest, or moving with ``[object] twist0``) is centred at the centroid
-of the tips, its x-axis along the outward normal of the first arm's face; each arm presses a flat face whose
-outward normal points from the centre to that arm's tip and whose plane passes
-through the tip, so that every tip touches its face with zero force. Each
+of the tips, its x-axis along the outward normal of the first arm's face; each arm
+presses a flat face whose outward normal points from the centre to that arm's tip
+and whose plane passes through the tip, so that every tip touches its face with zero force. Each
 arm's grasp normal (``P = n n^T`` of the controller) and squeeze direction is
 the opposite of its face's normal at ``t = 0``, fixed in the world. For two
 arms this is the paper's object: midway between the tips, its x-axis along the
