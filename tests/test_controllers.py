@@ -81,3 +81,16 @@ def test_its_energy_books_close(transpose_run):
         assert value <= 1e-8, (domain, value)
     assert "W_drive_right_tip" not in transpose_run.energy  # no foundation, no drive
     assert transpose_run.power["P_dissipated_controller_right_tip"].min() >= 0.0
+
+
+def test_the_command_line_says_the_foundation_is_ignored(capsys, tmp_path):
+    from ffdock import cli
+
+    sets = [a for key, value in TRANSPOSE.items() for a in ("--set", f'{key}="{value}"')]
+    assert cli.main(["show", "paper", *sets]) == 0
+    shown = capsys.readouterr().out
+    assert "# note: [foundation] is ignored" in shown.splitlines()[1]
+    out = tmp_path / "run"
+    code = cli.main(["dock", "--out", str(out), "--quiet", "--no-plots", "--no-html", *sets])
+    assert code == 0
+    assert "  note  [foundation] is ignored" in capsys.readouterr().out

@@ -455,6 +455,8 @@ def _dock(args) -> int:
         _check_out(out)
         check_owned(out)
     _check_system(DockingSystem, scenario, args.scenario)
+    for note in scenario.notes():
+        print(f"  note  {note}")
     html, html_inside = args.html, False
     if html is not None:
         _check_out(html.parent)  # created if missing, like --out

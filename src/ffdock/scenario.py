@@ -762,6 +762,7 @@ def scenario_to_toml(scenario: Scenario) -> str:
     """
     lines = [
         f"# The scenario {scenario.name!r} resolved by ffdock: every key, with its value and unit.",
+        *(f"# note: {note}" for note in scenario.notes()),
         f"name = {_toml_value(scenario.name)}",
     ]
     plain = scenario_to_dict(scenario)
