@@ -44,6 +44,12 @@ class Book:
     else the power is the state's rate."""
     label: str = ""
     """What it is, for the figures' legends."""
+    element: str = ""
+    """The element it belongs to, which keeps one colour in every figure (``"contact"``,
+    ``"controller"``, ``"foundation spring"``, ...; default: its name without its prefix)."""
+    port: bool = False
+    """A work drawn among the ports of the power figure (the main ones: what drives the
+    robot and what couples the controller's elements)."""
 
     def __post_init__(self):
         if self.domain not in DOMAIN_NAMES or self.kind not in KINDS:
@@ -53,6 +59,11 @@ class Book:
             )
         if self.sign not in (1.0, -1.0):
             raise ValueError(f"Book {self.name!r}: sign {self.sign}; expected +1 or -1")
+
+    @property
+    def part_of(self) -> str:
+        """:attr:`element`, or the name without its ``T_``, ``V_``, ``W_`` or ``D_`` prefix."""
+        return self.element or self.name.split("_", 1)[-1]
 
     @property
     def power(self) -> str:
