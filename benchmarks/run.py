@@ -27,7 +27,10 @@ cancel out:
 5. with ``--profile FILE``: paper runs under pyinstrument, its call tree
    written to FILE and the shares of the right-hand side, the rest of the
    solver and the post-processing in ``profile`` (a sampling profiler slows
-   Python more than C, so the shares are a guide, the ratios above the measure).
+   Python more than C, so the shares are a guide, the ratios above the measure);
+6. ``stiff``: one full ``stiff_grasp`` run (``simulate`` only, with the method
+   its scenario file names) at K_g = 1e4 and 1e6 N/m against one ``aba`` call,
+   keyed ``"1e4"`` and ``"1e6"``, with each run's evaluations.
 """
 
 from __future__ import annotations
@@ -169,6 +172,34 @@ def bench_run(repeats: int, aba_block: int) -> dict:
         "solver": dataclasses.asdict(scenario.solver),
         "repeats": repeats,
     }
+
+
+# --------------------------------------------------------------------------- 6. stiff grippers
+
+#: The gripper stiffnesses of ``stiff``, N/m, by their keys in the JSON.
+STIFF_K_G = {"1e4": 1e4, "1e6": 1e6}
+
+
+def stiff(repeats: int, aba_block: int) -> dict:
+    """``stiff_grasp`` runs (``simulate`` only) at each of :data:`STIFF_K_G` against one ``aba``."""
+    out = {"ratio_to_aba": {}, "wall_s": {}, "nfev": {}, "aba_us": {}, "repeats": repeats}
+    for key, k_g in STIFF_K_G.items():
+        scenario = load_scenario("stiff_grasp", {"contact.K_g": k_g})
+        system = DockingSystem(scenario)
+        aba = AbaFloor(system, system.initial_state())
+        result = simulate(scenario)  # warm-up
+        walls, abas = [], []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            result = simulate(scenario)
+            walls.append(time.perf_counter() - t0)
+            abas.append(aba.block(aba_block))
+        out["ratio_to_aba"][key] = summary(w / a for w, a in zip(walls, abas, strict=True))
+        out["wall_s"][key] = summary(walls)
+        out["aba_us"][key] = summary(1e6 * a for a in abas)
+        out["nfev"][key] = result.nfev
+    out["solver"] = dataclasses.asdict(scenario.solver)
+    return out
 
 
 # --------------------------------------------------------------------------- 3. scaling
@@ -399,6 +430,14 @@ def main(argv=None) -> dict:
         r = results["profile"] = profile_run(args.profile, runs=2 if q else 10)
         shares = ", ".join(f"{k} {100 * v:.0f}%" for k, v in r["share"].items())
         print(f"5. profile of {r['runs']} paper runs: {shares}   [{args.profile}]", flush=True)
+    r = results["stiff"] = stiff(repeats=1 if q else 5, aba_block=2000 if q else 20000)
+    print(f"6. stiff_grasp runs ({r['solver']['method']}) against aba:", flush=True)
+    for key in STIFF_K_G:
+        print(
+            f"     K_g = {key} N/m: {_fmt(r['ratio_to_aba'][key], ' x aba', 0)}   [wall "
+            f"{_fmt(r['wall_s'][key], ' s', 3)}; {r['nfev'][key]} rhs evaluations]",
+            flush=True,
+        )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=2) + "\n")
     print(f"wrote {args.out}")
