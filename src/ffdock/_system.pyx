@@ -330,3 +330,38 @@ cdef class DockingKernel:
         shape = (self.n_arms, 2)
         return (np.asarray(self.loop.pos).reshape(shape).copy(),
                 np.asarray(self.loop.vel).reshape(shape).copy())
+
+    def jacobian(self, double t, const double[::1] x, const int[::1] mode, object robot_pass,
+                 int n_robot, double[:, ::1] out):
+        """Forward differences of :meth:`rhs` at ``(t, x)`` in ``mode``: ``out[i, j]`` (size,
+        size) is ``d rhs_i / d x_j``; returns ``rhs`` at ``x``.
+
+        ``robot_pass(x)`` runs the Pinocchio pass at the robot's part of a state and returns
+        :meth:`rhs`'s ``jacobians``. Only the first ``n_robot`` states (the robot's ``q`` and
+        ``v``) enter it: their columns re-run it at the perturbed state, every other column
+        reuses the pass at ``x``, so they are taken first. Column ``j`` steps
+        ``h = sqrt(eps) max(1, |x_j|)`` (rounded to a representable step): truncation and
+        round-off both about ``sqrt(eps)`` relative. The pass is left at a perturbed state.
+        """
+        cdef int i, j, n = self.size
+        cdef double h, eps_root = 1.4901161193847656e-08  # sqrt(2^-52)
+        cdef double[::1] xp, f
+        cdef const double[::1] f0
+        self._check(x, mode)
+        if out.shape[0] != n or out.shape[1] != n or not 0 <= n_robot <= n:
+            raise ValueError(f"DockingKernel.jacobian: out must be {n} x {n}")
+        x_array = np.asarray(x)
+        base = robot_pass(x_array)
+        fx = self.rhs(t, x, mode, base)
+        f0 = fx
+        xp_array = np.array(x_array, dtype=float)
+        xp = xp_array
+        for j in list(range(n_robot, n)) + list(range(n_robot)):
+            h = eps_root * max(1.0, abs(x[j]))
+            xp[j] = x[j] + h
+            h = xp[j] - x[j]
+            f = self.rhs(t, xp, mode, robot_pass(xp_array) if j < n_robot else base)
+            for i in range(n):
+                out[i, j] = (f[i] - f0[i]) / h
+            xp[j] = x[j]
+        return fx

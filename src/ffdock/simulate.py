@@ -22,18 +22,27 @@ from contextlib import contextmanager
 from functools import partial
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from .errors import SimulationError, SimulationInterrupted
+from .errors import InputError, SimulationError, SimulationInterrupted
 from .hybrid import SWITCH_HYSTERESIS
 from .result import Event, Result, collect
 from .scenario import Scenario
 from .system import PHASES, DockingSystem
 
-__all__ = ["V_RUNAWAY", "simulate"]
+__all__ = ["CVODE_METHODS", "V_RUNAWAY", "simulate"]
 
 #: A velocity (m/s or rad/s) above which the run is declared diverged.
 V_RUNAWAY = 1e3
+
+#: The methods SUNDIALS' CVODE integrates (scikit-sundae, the ``sundials`` extra), by
+#: the name CVODE gives them.
+CVODE_METHODS = {"CVODE_ADAMS": "Adams", "CVODE_BDF": "BDF"}
+
+#: scipy's methods that take the right-hand side's Jacobian.
+_IMPLICIT = ("Radau", "BDF", "LSODA")
+
+#: Machine epsilon, the events' location tolerance (4 eps, as ``solve_ivp``'s).
+EPS = float(np.finfo(float).eps)
 
 #: A switch's guard this close to zero where a piece stops switches there too.
 _SIMULTANEOUS = 1e-9
@@ -48,16 +57,18 @@ class _Recorder:
         self.x: list[np.ndarray] = []
         self.modes: list[np.ndarray] = []
 
-    def add(self, sol, t_a: float, t_b: float, mode: np.ndarray, last: bool) -> None:
-        j = self.next_index
+    def pending(self, t_b: float, last: bool) -> np.ndarray:
+        """The samples not yet recorded before ``t_b`` (at it too if ``last``)."""
         k = np.searchsorted(self.grid, t_b, side="right" if last else "left")
-        ts = self.grid[j:k]
-        ts = ts[ts >= t_a - 1e-12]
+        return self.grid[self.next_index : k]
+
+    def add(self, ts: np.ndarray, X: np.ndarray, mode: np.ndarray) -> None:
+        """Record the first ``len(ts)`` pending samples, the states ``X`` at ``ts``."""
         if ts.size:
             self.t.append(ts)
-            self.x.append(sol.sol(ts).T)
+            self.x.append(np.ascontiguousarray(X))
             self.modes.extend([mode] * ts.size)
-        self.next_index = k
+            self.next_index += ts.size
 
     def samples(self, size: int) -> tuple[np.ndarray, np.ndarray]:
         if not self.t:
@@ -65,63 +76,185 @@ class _Recorder:
         return np.concatenate(self.t), np.vstack(self.x)
 
 
-def _guard_events(system: DockingSystem, mode: np.ndarray) -> list:
-    """One solver event per guard of the parts, for a piece in ``mode``.
+class _Guards:
+    """The guards of a piece in ``mode`` as one vector of event values, zero where each fires.
 
     A switch's guard ends its mode where it has passed zero by SWITCH_HYSTERESIS
     (falling, direction -1, while the mode is on; rising while it is off); a
-    watch's guard is logged where it rises through zero.
+    watch's guard is logged where it rises through zero. One call gives every
+    event's value (:meth:`ffdock.system.DockingSystem.guard_values`, which reads
+    the values the right-hand side at a step's end left).
     """
-    events = []
-    for g in system.guard_list:
-        if g.mode is None:
-            shift, direction, terminal = 0.0, 1.0, False
-        else:
-            direction = -1.0 if mode[g.mode] else 1.0
-            shift, terminal = direction * SWITCH_HYSTERESIS, True
 
-        def event(t, x, i=g.index, shift=shift):
-            return system.guard_values(t, x, mode)[i] - shift
+    def __init__(self, system: DockingSystem, mode: np.ndarray) -> None:
+        guards = system.guard_list
+        self.system, self.mode = system, mode
+        self.index = np.array([g.index for g in guards], dtype=int)
+        self.terminal = np.array([g.mode is not None for g in guards])
+        self.direction = np.array(
+            [1.0 if g.mode is None else (-1.0 if mode[g.mode] else 1.0) for g in guards]
+        )
+        self.shift = np.where(self.terminal, self.direction * SWITCH_HYSTERESIS, 0.0)
 
-        event.terminal, event.direction = terminal, direction
-        events.append(event)
-    return events
+    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
+        x = np.ascontiguousarray(x)
+        return self.system.guard_values(t, x, self.mode)[self.index] - self.shift
 
 
-def _runaway_event(system: DockingSystem):
+class _Piece:
+    """Where one piece of integration stopped, and why.
+
+    ``status``: ``"end"`` (it reached its stop time), ``"switch"`` (a switch's guard
+    crossed zero), ``"budget"`` (``solver.max_nfev`` ran out), ``"runaway"`` (a velocity
+    passed :data:`V_RUNAWAY`) or ``"failed"`` (the solver's ``message``). ``fired``: per
+    guard, the times its event fired in the piece.
+    """
+
+    __slots__ = ("fired", "message", "status", "t", "x")
+
+    def __init__(self, t, x, status, fired, message=""):
+        self.t, self.x, self.status, self.fired, self.message = t, x, status, fired, message
+
+
+def _root(guards, dense, i, t_a, t_b) -> float:
+    """Where event ``i`` crosses zero in ``[t_a, t_b]`` on the dense output ``dense``."""
+    from scipy.optimize import brentq
+
+    return brentq(lambda s: guards(s, dense(s))[i], t_a, t_b, xtol=4 * EPS, rtol=4 * EPS)
+
+
+def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress) -> _Piece:
+    """Integrate one piece with one of scipy's methods, stepping its solver here.
+
+    After every accepted step: the budget and the runaway are checked, the guards'
+    events are found by their sign changes between the step's ends (in their
+    directions) and located on the step's dense output as ``solve_ivp`` does (Brent's
+    method to 4 eps), the samples inside the step are read from the same dense output
+    (built only for a step that holds a sample or an event), and ``progress`` is called.
+    """
+    from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
+
+    solvers = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF}
+    solvers["LSODA"] = LSODA
+    options = {"rtol": sv.rtol, "atol": sv.atol}
+    if sv.method in _IMPLICIT:
+        options["jac"] = partial(system.jacobian, mode=guards.mode)
+    solver = solvers[sv.method](rhs, t, x, t_stop, **options)
     v = system.part("robot").states
     v = slice(v.start + system.robot.nv, v.stop)
+    fired = [[] for _ in system.guard_list]
+    g, up = guards(t, x), guards.direction > 0
+    while True:
+        message = solver.step()
+        if solver.status == "failed":
+            return _Piece(solver.t, solver.y.copy(), "failed", fired, message)
+        t_old, t_new, y_new = solver.t_old, solver.t, solver.y
+        g_new = guards(t_new, y_new)
+        crossed = np.flatnonzero(np.where(up, (g <= 0) & (g_new >= 0), (g >= 0) & (g_new <= 0)))
+        dense, status, t_end = None, "end" if solver.status == "finished" else "", t_new
+        if crossed.size:
+            dense = solver.dense_output()
+            roots = [_root(guards, dense, i, t_old, t_new) for i in crossed]
+            for root, i in sorted(zip(roots, crossed, strict=True)):
+                if status == "switch" and root > t_end:
+                    break
+                fired[i].append(root)
+                if guards.terminal[i] and status != "switch":
+                    status, t_end = "switch", root
+        ts = rec.pending(t_end, last and status == "end")
+        if ts.size:
+            dense = solver.dense_output() if dense is None else dense
+            rec.add(ts, dense(ts).T, guards.mode)
+        x_end = dense(t_end) if status == "switch" else y_new.copy()
+        if progress is not None:
+            progress(t_end)
+        if status:
+            return _Piece(t_end, x_end, status, fired)
+        if system.nfev > sv.max_nfev:
+            return _Piece(t_end, x_end, "budget", fired)
+        if np.abs(y_new[v]).max() > V_RUNAWAY:
+            return _Piece(t_end, x_end, "runaway", fired)
+        g = g_new
 
-    def runaway(t, x):
-        return V_RUNAWAY - np.abs(x[v]).max()
 
-    runaway.terminal, runaway.direction = True, -1.0
-    return runaway
+def _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress) -> _Piece:
+    """Integrate one piece with SUNDIALS' CVODE (scikit-sundae), in one call.
 
-
-class _Budget:
-    """``solver.max_nfev`` as a terminal event checked at the end of every accepted step.
-
-    The solver calls the events once at the end of every accepted step. While
-    evaluations remain it is 1; on the first step end past the budget it is
-    negative and zero at the end of the step before, where the piece then stops
-    with all it computed (a step can overrun the budget by its own evaluations).
-    It holds state: the last step end within the budget.
+    CVODE steps, interpolates the samples and locates the events in compiled code; it
+    calls back for the right-hand side, the Jacobian (Newton's iteration) and, once per
+    step and while it locates a root, one vector of event values: the guards', then
+    the runaway (``V_RUNAWAY`` less the largest speed) and the budget
+    (``solver.max_nfev`` less the evaluations so far, plus one half). A budget that
+    runs out inside a step stops the piece near that step's start, with all before it.
     """
+    try:
+        from sksundae.cvode import CVODE
+    except ImportError:
+        raise InputError(
+            "solver.method",
+            f"{sv.method!r} needs scikit-sundae, which is not installed",
+            "expected `pip install 'ffdock[sundials]'` or a scipy method",
+        ) from None
+    mode, n_g = guards.mode, guards.index.size
+    v = system.part("robot").states
+    v = slice(v.start + system.robot.nv, v.stop)
+    reached = [t]
 
-    terminal, direction = True, -1.0
+    def rhsfn(s, y, dy):
+        dy[:] = system.rhs(s, y, mode)
 
-    def __init__(self, system: DockingSystem, max_nfev: int) -> None:
-        self.system, self.max_nfev, self.t_within = system, max_nfev, 0.0
+    def jacfn(s, y, _dy, out):
+        out[:, :] = system.jacobian(s, y, mode)
 
-    def __call__(self, t, x) -> float:
-        if self.system.nfev <= self.max_nfev:
-            self.t_within = t
-            return 1.0
-        return self.t_within - t
+    def eventsfn(s, y, out):
+        out[:n_g] = guards(s, y)
+        out[n_g] = V_RUNAWAY - np.abs(y[v]).max()
+        out[n_g + 1] = sv.max_nfev - system.nfev + 0.5
+        if progress is not None and s > reached[0]:
+            reached[0] = s
+            progress(s)
+
+    eventsfn.terminal = [*(bool(b) for b in guards.terminal), True, True]
+    eventsfn.direction = [*(int(d) for d in guards.direction), -1, -1]
+    ts = rec.pending(t_stop, last)
+    start = ts.size > 0 and ts[0] <= t
+    if start:
+        rec.add(ts[:1], x[None].copy(), mode)
+        ts = ts[1:]
+    inner = ts[ts < t_stop]
+    tspan = np.concatenate([[t], inner, [t_stop]])
+    solver = CVODE(
+        rhsfn, method=CVODE_METHODS[sv.method], rtol=sv.rtol, atol=sv.atol, jacfn=jacfn,
+        eventsfn=eventsfn, num_events=n_g + 2, max_num_steps=2**31 - 1,
+    )  # fmt: skip
+    sol = solver.solve(tspan, x)
+    fired = [[] for _ in system.guard_list]
+    status, t_end, x_end = "end", float(sol.t[-1]), np.array(sol.y[-1])
+    if sol.t_events is not None:
+        for row, te in zip(sol.i_events, sol.t_events, strict=True):
+            for i in np.flatnonzero(row[:n_g]):
+                fired[i].append(float(te))
+    if sol.status < 0:
+        status = "failed"
+    elif sol.status == 2:  # CV_ROOT_RETURN: a terminal event stopped it at sol.t[-1]
+        row = sol.i_events[-1]
+        status = "budget" if row[n_g + 1] else "runaway" if row[n_g] else "switch"
+    n_out = sol.t.size - 1 - (status != "end")  # rows that are samples, after the start
+    samples = sol.y[1 : 1 + n_out]
+    if status == "end" and not (last and ts.size and ts[-1] >= t_stop):
+        samples = samples[: inner.size]
+    rec.add(tspan[1 : 1 + len(samples)], np.array(samples), mode)
+    if progress is not None:
+        progress(t_end)
+    return _Piece(t_end, x_end, status, fired, sol.message)
 
 
-def _switch(system, sol, guards, mode, x_new, switched_at, engaged, events) -> np.ndarray:
+def _contiguous_rhs(rhs, t, x, mode):
+    """``rhs(t, x, mode)`` on a C-contiguous ``x``: scipy's implicit methods pass views."""
+    return rhs(t, np.ascontiguousarray(x), mode)
+
+
+def _switch(system, piece, guards, mode, x_new, switched_at, engaged, events) -> np.ndarray:
     """The modes after a piece that a switch stopped; applies the switches' resets to ``x_new``.
 
     A switch fires where the piece stopped if the solver found it there, or if its
@@ -130,14 +263,14 @@ def _switch(system, sol, guards, mode, x_new, switched_at, engaged, events) -> n
     the first terminal one). A mode switched at that instant already does not switch back.
     The jumps of stored energy the switches make are booked in ``x_new``.
     """
-    t_new, names = float(sol.t[-1]), system.robot.tips
+    t_new, names = piece.t, system.robot.tips
     values = system.guard_values(t_new, x_new, mode)
     before, x_before, mode = mode, x_new.copy(), mode.copy()
     for i, g in enumerate(system.guard_list):
         if g.mode is None or switched_at.get(g.mode) == t_new:
             continue
-        crossed = sol.t_events[i].size and float(sol.t_events[i][-1]) == t_new
-        direction = guards[i].direction
+        crossed = piece.fired[i] and piece.fired[i][-1] == t_new
+        direction = guards.direction[i]
         if not (
             crossed
             or (values[g.index] - direction * SWITCH_HYSTERESIS) * direction > -_SIMULTANEOUS
@@ -154,19 +287,6 @@ def _switch(system, sol, guards, mode, x_new, switched_at, engaged, events) -> n
     if not np.array_equal(mode, before):
         system.book_jumps(t_new, x_before, before, x_new, mode, "switch")
     return mode
-
-
-class _Progress:
-    """``progress(t)`` at the end of every accepted step, as an event that never fires."""
-
-    terminal, direction = False, 0.0
-
-    def __init__(self, progress) -> None:
-        self.progress = progress
-
-    def __call__(self, t, x) -> float:
-        self.progress(t)
-        return 1.0
 
 
 def simulate(scenario: Scenario, *, progress=None) -> Result:
@@ -208,8 +328,6 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
     switched_at: dict[int, float] = {}  # when each mode last switched
     nfev = n_pieces = 0
     names = system.robot.tips
-    runaway, budget = _runaway_event(system), _Budget(system, sv.max_nfev)
-    step_ends = [] if progress is None else [_Progress(progress)]
 
     def result(status, message="", t_fail=None):
         t_s, X = rec.samples(system.size)
@@ -243,48 +361,41 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
             while t < t_stop:
                 if n_pieces >= sv.max_events:
                     fail(t, f"more than {sv.max_events} solver events (modes chattering)")
-                guards = _guard_events(system, mode)
+                guards = _Guards(system, mode)
+                last = phase == len(PHASES) - 1
                 with evaluating(t), np.errstate(over="raise", invalid="raise", divide="raise"):
-                    sol = solve_ivp(
-                        partial(system.rhs, mode=mode),
-                        (t, t_stop),
-                        x,
-                        method=sv.method,
-                        rtol=sv.rtol,
-                        atol=sv.atol,
-                        events=[*guards, *step_ends, runaway, budget],
-                        dense_output=True,
-                    )
+                    if sv.method in CVODE_METHODS:
+                        piece = _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress)
+                    else:
+                        rhs = partial(_contiguous_rhs, system.rhs, mode=mode)
+                        piece = _scipy_piece(
+                            system, rhs, guards, t, t_stop, x, sv, rec, last, progress
+                        )
                 n_pieces += 1
                 nfev = system.nfev
-                t_new = float(sol.t[-1])
-                if sol.status == -1:
-                    rec.add(sol, t, t_new, mode, last=False)
-                    fail(t_new, f"solver failed: {sol.message}")
-                x_new = sol.y[:, -1].copy()
+                t_new, x_new = piece.t, piece.x
+                if piece.status == "failed":
+                    fail(t_new, f"solver failed: {piece.message}")
                 if not np.all(np.isfinite(x_new)):
                     fail(t_new, "the state became non-finite")
-                rec.add(sol, t, t_new, mode, last=sol.status == 0 and phase == len(PHASES) - 1)
-                for g, fired in zip(system.guard_list, sol.t_events, strict=False):
+                for g, fired in zip(system.guard_list, piece.fired, strict=True):
                     if g.mode is None:
-                        events.extend(Event(float(te), g.on, names[g.arm]) for te in fired)
-                if sol.status == 1:
-                    if sol.t_events[-2].size:
-                        fail(t_new, f"the state diverged (a velocity exceeded {V_RUNAWAY:g})")
-                    if sol.t_events[-1].size:
-                        fail(
-                            t_new,
-                            f"step size collapsed: {sv.max_nfev} right-hand-side evaluations "
-                            f"reached only t = {t_new:.6g} s (the gains make the system too "
-                            f'stiff for {sv.method}; try solver.method = "Radau" or softer gains)',
-                        )
+                        events.extend(Event(te, g.on, names[g.arm]) for te in fired)
+                if piece.status == "runaway":
+                    fail(t_new, f"the state diverged (a velocity exceeded {V_RUNAWAY:g})")
+                if piece.status == "budget":
+                    fail(
+                        t_new,
+                        f"step size collapsed: {sv.max_nfev} right-hand-side evaluations "
+                        f"reached only t = {t_new:.6g} s (the gains make the system too "
+                        f'stiff for {sv.method}; try solver.method = "Radau" or softer gains)',
+                    )
+                if piece.status == "switch":
                     with evaluating(t_new):  # the switches' energy jumps need the new rhs
                         mode = _switch(
-                            system, sol, guards, mode, x_new, switched_at, engaged, events
+                            system, piece, guards, mode, x_new, switched_at, engaged, events
                         )
                 t, x = t_new, x_new
-                if progress is not None:
-                    progress(t)
     except KeyboardInterrupt:
         reason = "interrupted by the user"
         raise SimulationInterrupted(t, reason, result("failed", reason, t)) from None

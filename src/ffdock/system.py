@@ -315,6 +315,27 @@ class DockingSystem:
         self._recent_next = (i + 1) % _CACHE_SIZE
         return dx
 
+    def jacobian(self, t: float, x: np.ndarray, mode: np.ndarray) -> np.ndarray:
+        """``d rhs / d x`` (size, size) at ``(t, x)`` with the modes held, for implicit methods.
+
+        Forward differences in the compiled kernel
+        (:meth:`ffdock._system.DockingKernel.jacobian`): one right-hand side per column, the
+        Pinocchio pass re-run only for the robot's ``q`` and ``v`` columns. Its ``size + 1``
+        evaluations are counted in ``nfev``.
+        """
+        x = np.ascontiguousarray(x, dtype=float)
+        kernel, q, v, n = self.kernel, self._q, self._v, self.size
+        dynamics = self._pass.dynamics
+
+        def robot_pass(xs):
+            kernel.configuration(xs, q)
+            return dynamics(q, xs[v])
+
+        out = np.empty((n, n))
+        kernel.jacobian(t, x, mode, robot_pass, 2 * self.robot.nv, out)
+        self.nfev += n + 1
+        return out
+
     def sample(self, t: float, x: np.ndarray, mode: np.ndarray) -> dict[str, np.ndarray]:
         """Everything the parts show at ``(t, x)`` in ``mode``: :meth:`samples` at one instant."""
         out = self.samples(np.array([t]), np.asarray(x, dtype=float)[None], [mode])
