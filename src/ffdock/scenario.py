@@ -203,7 +203,7 @@ class Trajectory:
         return math.pi / (self.t_end - self.t0)
 
 
-_METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
+_METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA", "CVODE_ADAMS", "CVODE_BDF")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -211,7 +211,8 @@ class SolverSettings:
     """How ``scipy.integrate.solve_ivp`` integrates each piece."""
 
     method: str = "DOP853"
-    """Integration method, one of DOP853, RK45, RK23, Radau, BDF, LSODA."""
+    """Integration method: scipy's DOP853, RK45, RK23, Radau, BDF or LSODA, or SUNDIALS'
+    CVODE_ADAMS or CVODE_BDF (the ``sundials`` extra)."""
     rtol: float = 1e-8
     """Relative tolerance. With ``atol``: of the pairs tried (rtol 1e-9 to 1e-7, atol
     1e-12 to 1e-8), the one with the fewest right-hand-side evaluations that keeps the

@@ -33,8 +33,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
+import pinocchio as pin
 
 from . import dynamics as dy
 from ._ext import load
@@ -45,6 +47,7 @@ from .impedance import ARM_BOOKS, ARM_STORED, ClosedLoop
 from .scenario import Scenario
 
 _system = load("_system")
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 __all__ = ["PHASES", "DockingSystem", "Guard", "Part"]
 
@@ -235,6 +238,7 @@ class DockingSystem:
         # The guard values of the last _CACHE_SIZE right-hand sides, a ring (see guard_values).
         self._recent: list[tuple] = [(None, None, None, None)] * _CACHE_SIZE
         self._recent_next = 0
+        self._tip_velocities = None
 
     # ------------------------------------------------------------------ parts
     def parts_of(self, kind: str) -> tuple[Part, ...]:
@@ -409,12 +413,25 @@ class DockingSystem:
         array it evaluated the right-hand side on before the three evaluations of
         DOP853's dense output: those come from the last right-hand sides (``x`` by
         identity, and ``t``, ``mode``). Other states (the solver's while it
-        locates an event) take :meth:`observe`.
+        locates an event, CVODE's at every step) take a forward kinematics pass and
+        the compiled contacts, sensors and force-limit laws (:meth:`observe` without
+        the momentum).
         """
         for entry in self._recent:
             if entry[0] is x and entry[1] == t and entry[2] is mode:
                 return entry[3]
-        return self.observe(t, x, mode)["guards"]
+        if self._tip_velocities is None:  # the tips' velocities of a forward kinematics pass
+            model, data = self.robot.model, self._pass.data
+            self._tip_velocities = tuple(
+                partial(pin.getFrameVelocity, model, data, f, _LWA)
+                for f in self.robot.tip_frames
+            )
+        q, v = self._q, x[self._v]
+        self.kernel.configuration(x, q)
+        pin.forwardKinematics(self.robot.model, self._pass.data, q, v)
+        pin.updateFramePlacements(self.robot.model, self._pass.data)
+        self.kernel.observe(t, x, mode, np.array([get().linear for get in self._tip_velocities]))
+        return self.kernel.guards.copy()
 
     def observe(self, t: float, x: np.ndarray, mode: np.ndarray) -> dict[str, np.ndarray]:
         """What the parts show at ``(t, x)`` in ``mode``, without the closed loop's solve.
