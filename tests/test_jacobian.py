@@ -74,14 +74,16 @@ def test_the_jacobian_matches_central_differences_of_the_rhs(name, overrides, t_
     assert mode[1:].all()  # every arm in contact and under force control: the full coupling
     nfev = system.nfev
     J = system.jacobian(t, x, mode)
-    assert system.nfev == nfev + x.size + 1  # its evaluations are counted
+    used = system.nfev - nfev
     C = central_jacobian(system, t, x, mode)
     budget = ROUND_OFF + H_FORWARD / (2 * length)
     scale = np.abs(C).max(axis=0)
-    # Columns of states that no derivative reads (the energy books) are exactly zero.
+    # The columns of the states no derivative reads (the energy books: each contact's and
+    # each controller's, 9 per arm) are exactly zero, and cost no evaluation.
     zero = scale == 0.0
-    assert zero.any() and not zero.all()
+    assert zero.sum() == 9 * system.n_arms
     np.testing.assert_array_equal(J[:, zero], 0.0)
+    assert used == x.size - zero.sum() + 1  # one per other column, one at x: counted
     err = np.abs(J - C).max(axis=0)[~zero] / scale[~zero]
     assert err.max() <= budget, (err.max(), budget)
 

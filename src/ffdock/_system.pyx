@@ -332,9 +332,10 @@ cdef class DockingKernel:
                 np.asarray(self.loop.vel).reshape(shape).copy())
 
     def jacobian(self, double t, const double[::1] x, const int[::1] mode, object robot_pass,
-                 int n_robot, double[:, ::1] out):
+                 int n_robot, columns, double[:, ::1] out):
         """Forward differences of :meth:`rhs` at ``(t, x)`` in ``mode``: ``out[i, j]`` (size,
-        size) is ``d rhs_i / d x_j``; returns ``rhs`` at ``x``.
+        size) is ``d rhs_i / d x_j`` for ``j`` in ``columns``, zero elsewhere (the states no
+        derivative reads); returns ``rhs`` at ``x``.
 
         ``robot_pass(x)`` runs the Pinocchio pass at the robot's part of a state and returns
         :meth:`rhs`'s ``jacobians``. Only the first ``n_robot`` states (the robot's ``q`` and
@@ -344,6 +345,7 @@ cdef class DockingKernel:
         round-off both about ``sqrt(eps)`` relative. The pass is left at a perturbed state.
         """
         cdef int i, j, n = self.size
+        cdef int[::1] cols = _ints("columns", columns, len(columns), 0, n - 1)
         cdef double h, eps_root = 1.4901161193847656e-08  # sqrt(2^-52)
         cdef double[::1] xp, f
         cdef const double[::1] f0
@@ -356,7 +358,8 @@ cdef class DockingKernel:
         f0 = fx
         xp_array = np.array(x_array, dtype=float)
         xp = xp_array
-        for j in list(range(n_robot, n)) + list(range(n_robot)):
+        out[:, :] = 0.0
+        for j in sorted(cols, key=lambda c: c < n_robot):
             h = eps_root * max(1.0, abs(x[j]))
             xp[j] = x[j] + h
             h = xp[j] - x[j]

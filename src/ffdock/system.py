@@ -239,6 +239,13 @@ class DockingSystem:
         self._recent: list[tuple] = [(None, None, None, None)] * _CACHE_SIZE
         self._recent_next = 0
         self._tip_velocities = None
+        books = [
+            p.states.start + i
+            for p in self.parts
+            for i, name in enumerate(p.state_names)
+            if p.kind == "contact" or (p.kind == "controller" and name in ARM_BOOKS)
+        ]
+        self._read = np.setdiff1d(np.arange(self.size), books).astype(np.intc)
 
     # ------------------------------------------------------------------ parts
     def parts_of(self, kind: str) -> tuple[Part, ...]:
@@ -324,8 +331,10 @@ class DockingSystem:
 
         Forward differences in the compiled kernel
         (:meth:`ffdock._system.DockingKernel.jacobian`): one right-hand side per column, the
-        Pinocchio pass re-run only for the robot's ``q`` and ``v`` columns. Its ``size + 1``
-        evaluations are counted in ``nfev``.
+        Pinocchio pass re-run only for the robot's ``q`` and ``v`` columns. The columns of
+        the energy books (the contacts' states and the controllers' books), which no
+        derivative reads, are zero without an evaluation. Its evaluations (one per other
+        column, and one at ``x``) are counted in ``nfev``.
         """
         x = np.ascontiguousarray(x, dtype=float)
         kernel, q, v, n = self.kernel, self._q, self._v, self.size
@@ -336,8 +345,8 @@ class DockingSystem:
             return dynamics(q, xs[v])
 
         out = np.empty((n, n))
-        kernel.jacobian(t, x, mode, robot_pass, 2 * self.robot.nv, out)
-        self.nfev += n + 1
+        kernel.jacobian(t, x, mode, robot_pass, 2 * self.robot.nv, self._read, out)
+        self.nfev += self._read.size + 1
         return out
 
     def sample(self, t: float, x: np.ndarray, mode: np.ndarray) -> dict[str, np.ndarray]:
