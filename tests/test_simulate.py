@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 
 import numpy as np
 import pinocchio as pin
@@ -563,3 +564,91 @@ def test_the_robots_kinetic_energy_is_half_v_m_v(paper_run):
         # Two summations of O(10) J: round-off 1e-14 relative, 1e-13 J with margin.
         assert r.energy["T_robot"][i] == pytest.approx(expected, rel=0, abs=1e-13)
     assert r.energy["T_robot"].max() > 0.1  # the robot moves (0.4 J at most here)
+
+
+# --------------------------------------------------------------------------- solvers
+
+
+@pytest.fixture(scope="module")
+def stiff_1e6_dop853():
+    """stiff_grasp at K_g = 1e6 N/m with DOP853 at its default tolerances: the reference."""
+    return simulate(load_scenario("stiff_grasp", {"contact.K_g": 1e6, "solver.method": "DOP853"}))
+
+
+def test_stiff_grasp_at_1e6_with_its_method_agrees_with_dop853(stiff_1e6_dop853):
+    # The method stiff_grasp.toml names, at its tolerances, against DOP853 at the paper's:
+    # the same events, every docking force within 0.05 N and the tips within 1 mm.
+    scenario = load_scenario("stiff_grasp", {"contact.K_g": 1e6})
+    run, ref = simulate(scenario), stiff_1e6_dop853
+    assert run.status == ref.status == "ok"
+    assert [(e.kind, e.arm) for e in run.events] == [(e.kind, e.arm) for e in ref.events]
+    np.testing.assert_array_equal(run.t, ref.t)
+    dock = ref.phase == "dock"
+    assert np.abs(run.force[dock] - ref.force[dock]).max() <= 0.05
+    assert np.abs(run.tip - ref.tip).max() <= 1e-3
+
+
+@pytest.mark.parametrize("name", ["paper", "stiff_grasp", "stiff_gripper"])
+def test_every_shipped_scenario_conserves_momentum_and_closes_its_books_to_1e_8(name, paper_run):
+    # At each scenario's own method and tolerances.
+    run = paper_run if name == "paper" else simulate(load_scenario(name))
+    s = run.summary()
+    assert s["status"] == "ok"
+    drift, residual = s["momentum_drift"], s["energy_residual"]
+    assert max(drift["linear_rel"], drift["angular_rel"]) <= 1e-8, drift
+    assert max(residual.values()) <= 1e-8, residual
+
+
+def test_radau_integrates_the_stiff_grasp_to_the_end_with_the_kernels_jacobian():
+    # scipy's implicit methods pass non-contiguous states and call the Jacobian: Radau at
+    # rtol 1e-8 agrees with DOP853 at 100 x tighter tolerances to 100 rtol of each series'
+    # scale (the state error of two integrators, each within a few tolerances per step).
+    tight = {"solver.rtol": 1e-10, "solver.atol": 1e-12}
+    ref = simulate(load_scenario("stiff_grasp", {**tight, "solver.method": "DOP853"}))
+    run = simulate(load_scenario("stiff_grasp", {"solver.method": "Radau"}))
+    assert run.status == "ok"
+    assert [(e.kind, e.arm) for e in run.events] == [(e.kind, e.arm) for e in ref.events]
+    rtol = run.scenario.solver.rtol
+    assert np.abs(run.force - ref.force).max() <= 100 * rtol * np.abs(ref.force).max()
+    assert np.abs(run.tip - ref.tip).max() <= 100 * rtol * np.abs(ref.tip).max()
+
+
+@pytest.mark.parametrize("method", ["CVODE_ADAMS", "CVODE_BDF"])
+def test_cvode_runs_the_paper_with_the_same_events_and_forces(method, tight_run):
+    # SUNDIALS' CVODE behind the same pieces, switches and resets: the same events, within
+    # 100 rtol of their times (t_end scale), and the same samples, the forces within 100 rtol
+    # of F_lim of the run at 100 x tighter tolerances (two integrators, each within a few
+    # tolerances per step of the true solution).
+    pytest.importorskip("sksundae")
+    run = simulate(load_scenario("paper", {"solver.method": method}))
+    ref, rtol = tight_run, run.scenario.solver.rtol
+    assert run.status == "ok"
+    assert [(e.kind, e.arm) for e in run.events] == [(e.kind, e.arm) for e in ref.events]
+    for e, f in zip(run.events, ref.events, strict=True):
+        assert abs(e.t - f.t) <= 100 * rtol * T_END, (e, f)
+    np.testing.assert_array_equal(run.t, ref.t)
+    assert np.abs(run.force - ref.force).max() <= 100 * rtol * F_LIM
+
+
+def test_cvode_budget_stops_the_run_and_keeps_what_it_computed(paper_run):
+    # The budget is one of CVODE's event functions: it stops the piece within the step where
+    # it ran out, and the samples before are kept.
+    pytest.importorskip("sksundae")
+    budget = 500
+    with pytest.raises(ffdock.SimulationError) as info:
+        simulate(
+            load_scenario("paper", {"solver.method": "CVODE_ADAMS", "solver.max_nfev": budget})
+        )
+    err, part = info.value, info.value.partial
+    assert "step size collapsed" in err.reason
+    n, dt = part.t.size, part.scenario.solver.sample_dt
+    assert n and part.t[-1] <= err.t < part.t[-1] + dt
+    np.testing.assert_array_equal(part.t, paper_run.t[:n])
+    assert budget < part.nfev
+
+
+def test_cvode_without_scikit_sundae_is_a_one_line_input_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "sksundae", None)
+    monkeypatch.setitem(sys.modules, "sksundae.cvode", None)
+    with pytest.raises(ffdock.InputError, match=r"solver.method.*scikit-sundae.*sundials"):
+        simulate(load_scenario("paper", {"solver.method": "CVODE_BDF"}))

@@ -177,6 +177,19 @@ def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress) -> 
         g = g_new
 
 
+def _cvode(method: str):
+    """scikit-sundae's CVODE class, or the one-line error that says how to install it."""
+    try:
+        from sksundae.cvode import CVODE
+    except ImportError:
+        raise InputError(
+            "solver.method",
+            f"{method!r} needs scikit-sundae, which is not installed",
+            "expected `pip install 'ffdock[sundials]'` or one of scipy's methods",
+        ) from None
+    return CVODE
+
+
 def _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress) -> _Piece:
     """Integrate one piece with SUNDIALS' CVODE (scikit-sundae), in one call.
 
@@ -187,14 +200,7 @@ def _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress) -> _Piec
     (``solver.max_nfev`` less the evaluations so far, plus one half). A budget that
     runs out inside a step stops the piece near that step's start, with all before it.
     """
-    try:
-        from sksundae.cvode import CVODE
-    except ImportError:
-        raise InputError(
-            "solver.method",
-            f"{sv.method!r} needs scikit-sundae, which is not installed",
-            "expected `pip install 'ffdock[sundials]'` or a scipy method",
-        ) from None
+    CVODE = _cvode(sv.method)
     mode, n_g = guards.mode, guards.index.size
     v = system.part("robot").states
     v = slice(v.start + system.robot.nv, v.stop)
@@ -315,8 +321,10 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
         pieces completed before it.
     """
     t_start = time.perf_counter()
-    system = DockingSystem(scenario)
     sv, tr = scenario.solver, scenario.trajectory
+    if sv.method in CVODE_METHODS:
+        _cvode(sv.method)  # before anything runs
+    system = DockingSystem(scenario)
     n_samples = int(round(tr.t_end / sv.sample_dt))
     grid = np.linspace(0.0, n_samples * sv.sample_dt, n_samples + 1)
     rec = _Recorder(grid[grid <= tr.t_end + 1e-12])
