@@ -29,10 +29,11 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
         timeout=600,
     )
     assert proc.returncode == 0, proc.stderr
-    for line in ("1. rhs:", "2. paper run:", "3. rhs for n links", "4. sweep of", "5. profile"):
+    lines = ("1. rhs:", "2. paper run:", "3. rhs for n links", "4. sweep of", "5. profile", "6. stiff")
+    for line in lines:
         assert line in proc.stdout, proc.stdout
     results = json.loads(out.read_text())
-    assert set(results) == {"meta", "rhs", "run", "scaling", "sweep", "profile"}
+    assert set(results) == {"meta", "rhs", "run", "scaling", "sweep", "profile", "stiff"}
     assert results["meta"]["quick"] is True
 
     rhs = results["rhs"]
@@ -55,6 +56,13 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
         assert _is_summary(scaling["rhs_us"][str(n)]), n
         assert scaling["nv"][str(n)] == 3 + 2 * n  # planar base + two arms of n joints
         assert scaling["tip_width_m"][str(n)] > 0.1  # the generated arms start apart
+
+    stiff = results["stiff"]
+    for key in ("1e4", "1e6"):
+        assert _is_summary(stiff["ratio_to_aba"][key]), key
+        assert _is_summary(stiff["wall_s"][key]), key
+        assert isinstance(stiff["nfev"][key], int) and stiff["nfev"][key] > 0
+    assert stiff["solver"]["method"] == "DOP853"  # what scenarios/stiff_grasp.toml names
 
     sweep = results["sweep"]
     assert sweep["runs"] == len(sweep["masses"]) >= 2
