@@ -29,7 +29,14 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
         timeout=600,
     )
     assert proc.returncode == 0, proc.stderr
-    lines = ("1. rhs:", "2. paper run:", "3. rhs for n links", "4. sweep of", "5. profile", "6. stiff")
+    lines = (
+        "1. rhs:",
+        "2. paper run:",
+        "3. rhs for n links",
+        "4. sweep of",
+        "5. profile",
+        "6. stiff",
+    )
     for line in lines:
         assert line in proc.stdout, proc.stdout
     results = json.loads(out.read_text())

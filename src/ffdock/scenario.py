@@ -208,7 +208,7 @@ _METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA", "CVODE_ADAMS", "C
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SolverSettings:
-    """How ``scipy.integrate.solve_ivp`` integrates each piece."""
+    """How each piece is integrated (scipy's solvers, or SUNDIALS' CVODE)."""
 
     method: str = "DOP853"
     """Integration method: scipy's DOP853, RK45, RK23, Radau, BDF or LSODA, or SUNDIALS'

@@ -13,6 +13,12 @@ phase changes at ``t0``, where the reference velocity jumps and the integration
 restarts. This loop reads nothing else about the parts: the state, the modes,
 the guards and the outputs are laid out by :class:`ffdock.system.DockingSystem`
 and sampled into a :class:`ffdock.result.Result` by :func:`ffdock.result.collect`.
+
+A piece is integrated by one of scipy's solvers, stepped here (the guards' values as one
+vector at each step's end, a step's dense output built only where a sample or an event
+needs it), or by SUNDIALS' CVODE (``CVODE_ADAMS``, ``CVODE_BDF``: the ``sundials``
+extra), which steps, interpolates and locates the events in compiled code. The implicit
+methods get the compiled Jacobian (:meth:`ffdock.system.DockingSystem.jacobian`).
 """
 
 from __future__ import annotations

@@ -432,8 +432,7 @@ class DockingSystem:
         if self._tip_velocities is None:  # the tips' velocities of a forward kinematics pass
             model, data = self.robot.model, self._pass.data
             self._tip_velocities = tuple(
-                partial(pin.getFrameVelocity, model, data, f, _LWA)
-                for f in self.robot.tip_frames
+                partial(pin.getFrameVelocity, model, data, f, _LWA) for f in self.robot.tip_frames
             )
         q, v = self._q, x[self._v]
         self.kernel.configuration(x, q)
