@@ -129,7 +129,7 @@ def _root(guards, dense, i, t_a, t_b) -> float:
     return brentq(lambda s: guards(s, dense(s))[i], t_a, t_b, xtol=4 * EPS, rtol=4 * EPS)
 
 
-def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress) -> _Piece:
+def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress, reached) -> _Piece:
     """Integrate one piece with one of scipy's methods, stepping its solver here.
 
     After every accepted step: the budget and the runaway are checked, the guards'
@@ -137,6 +137,7 @@ def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress) -> 
     directions) and located on the step's dense output as ``solve_ivp`` does (Brent's
     method to 4 eps), the samples inside the step are read from the same dense output
     (built only for a step that holds a sample or an event), and ``progress`` is called.
+    ``reached[0]`` is the last step's end, where a failure of the next step is reported.
     """
     from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
 
@@ -172,6 +173,7 @@ def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress) -> 
             dense = solver.dense_output() if dense is None else dense
             rec.add(ts, dense(ts).T, guards.mode)
         x_end = dense(t_end) if status == "switch" else y_new.copy()
+        reached[0] = t_end
         if progress is not None:
             progress(t_end)
         if status:
@@ -355,12 +357,14 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
         raise SimulationError(t_fail, reason, result("failed", reason, t_fail))
 
     @contextmanager
-    def evaluating(t_at):
-        """A right-hand side that cannot be evaluated fails the run at ``t_at``."""
+    def evaluating(t_at, reached=None):
+        """A right-hand side that cannot be evaluated fails the run at ``t_at``, or at the
+        last step end a piece recorded in ``reached[0]`` (its samples are kept)."""
         try:
             yield
         except (np.linalg.LinAlgError, FloatingPointError, ValueError) as exc:
-            fail(t_at, f"the right-hand side could not be evaluated ({exc})")
+            t_fail = t_at if reached is None else reached[0]
+            fail(t_fail, f"the right-hand side could not be evaluated ({exc})")
 
     # Ctrl-C anywhere in the loop (the solver, an event, the progress callback) keeps the
     # pieces completed before it.
@@ -377,13 +381,17 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
                     fail(t, f"more than {sv.max_events} solver events (modes chattering)")
                 guards = _Guards(system, mode)
                 last = phase == len(PHASES) - 1
-                with evaluating(t), np.errstate(over="raise", invalid="raise", divide="raise"):
+                reached = [t]
+                with (
+                    evaluating(t, reached),
+                    np.errstate(over="raise", invalid="raise", divide="raise"),
+                ):
                     if sv.method in CVODE_METHODS:
                         piece = _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress)
                     else:
                         rhs = partial(_contiguous_rhs, system.rhs, mode=mode)
                         piece = _scipy_piece(
-                            system, rhs, guards, t, t_stop, x, sv, rec, last, progress
+                            system, rhs, guards, t, t_stop, x, sv, rec, last, progress, reached
                         )
                 n_pieces += 1
                 nfev = system.nfev
