@@ -76,6 +76,15 @@ class _Recorder:
             self.modes.extend([mode] * ts.size)
             self.next_index += ts.size
 
+    def mark(self) -> tuple[int, int, int]:
+        """Where the samples stand, for :meth:`rollback`."""
+        return self.next_index, len(self.t), len(self.modes)
+
+    def rollback(self, mark: tuple[int, int, int]) -> None:
+        """Drop the samples recorded since ``mark``."""
+        self.next_index, n, m = mark
+        del self.t[n:], self.x[n:], self.modes[m:]
+
     def samples(self, size: int) -> tuple[np.ndarray, np.ndarray]:
         if not self.t:
             return np.empty(0), np.empty((0, size))
@@ -368,6 +377,7 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
 
     # Ctrl-C anywhere in the loop (the solver, an event, the progress callback) keeps the
     # pieces completed before it.
+    mark = rec.mark()
     try:
         for phase, t_stop in enumerate((tr.t0, tr.t_end)):
             before, mode = mode, mode.copy()
@@ -381,7 +391,7 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
                     fail(t, f"more than {sv.max_events} solver events (modes chattering)")
                 guards = _Guards(system, mode)
                 last = phase == len(PHASES) - 1
-                reached = [t]
+                reached, mark = [t], rec.mark()
                 with (
                     evaluating(t, reached),
                     np.errstate(over="raise", invalid="raise", divide="raise"),
@@ -418,7 +428,8 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
                             system, piece, guards, mode, x_new, switched_at, engaged, events
                         )
                 t, x = t_new, x_new
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # the run ends where the piece under way began
+        rec.rollback(mark)
         reason = "interrupted by the user"
         raise SimulationInterrupted(t, reason, result("failed", reason, t)) from None
     return result("ok")
