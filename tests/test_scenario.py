@@ -126,7 +126,7 @@ def test_relative_urdf_is_resolved_against_the_scenario_file(tmp_path):
 BAD_FILES = [
     # (TOML text, key named in the message, words of what is accepted)
     ("[objekt]\nmass = 1\n", "objekt", "expected one of"),
-    ("[object]\nmas = 1\n", "object.mas", "expected one of ['mass', 'inertia']"),
+    ("[object]\nmas = 1\n", "object.mas", "expected one of ['mass', 'inertia', 'twist0']"),
     ('[object]\nmass = "heavy"\n', "object.mass", "expected a number"),
     ("[object]\nmass = true\n", "object.mass", "expected a number"),
     ("[object]\nmass = -1.0\n", "object.mass", "expected a finite number > 0"),
@@ -232,9 +232,13 @@ def test_parse_override_refuses_text_without_key_value(text, match):
         ("foo.bar=1", r"^--set foo\.bar: unknown section 'foo'; expected one of \['robot'"),
         ("mass=1", r"^--set mass: is not a section\.key name; expected e\.g\. object\.mass=50"),
         ("object..mass=1", r"is not a section\.key name"),
-        ("object.mas=1", r"paper\.toml: object\.mas: unknown key; expected one of"),
-        ("object.mass=-1", r"paper\.toml: object\.mass: got -1\.0; expected a finite number > 0"),
-        ("object.mass=heavy", r"paper\.toml: object\.mass: got 'heavy' of type str"),
+        # An override's error is the override's, not the file's: it names --set and its key.
+        (
+            "object.mas=1",
+            r"^--set object\.mas: unknown key; expected one of \['mass', 'inertia', 'twist0'\]$",
+        ),
+        ("object.mass=-1", r"^--set object\.mass: got -1\.0; expected a finite number > 0"),
+        ("object.mass=heavy", r"^--set object\.mass: got 'heavy' of type str"),
         ("object.mass.x=1", r"'mass' is not a table|object\.mass"),
     ],
 )

@@ -4,9 +4,10 @@
 
 :class:`DockingKernel` calls, per evaluation, the parts that
 :class:`ffdock.system.DockingSystem` assembled, each at its block of the
-state: the robot and the arms' controllers (:class:`ffdock._impedance.LoopKernel`),
-each arm's contact (:class:`ffdock._grasp.Face` and :class:`ffdock._grasp.ContactLaw`),
-force sensor (:class:`ffdock._impedance.ForceSensor`) and force-limit law
+state: the robot and the arms' controllers (the controller law's
+:class:`ffdock._impedance.ControlLoop`), each arm's contact (:class:`ffdock._grasp.Face`
+and :class:`ffdock._grasp.ContactLaw`), force sensor
+(:class:`ffdock._impedance.ForceSensor`) and force-limit law
 (:class:`ffdock._impedance.ForceLimitLaw`, which may also correct the arm's reference
 along its grasp normal), the
 manoeuvre's references (:class:`PaperPath`, Eqs 16-19) and the object
@@ -33,8 +34,7 @@ from libc.math cimport cos, sin, isfinite
 import numpy as np
 
 from ffdock._grasp cimport ContactLaw, ContactTerms, Face, Geometry, RigidBody, N_CONTACT_TERMS
-from ffdock._impedance cimport ForceLimitLaw, ForceSensor, ImpedanceArm, Limit, LoopKernel
-from ffdock._impedance cimport N_ARM_STORED
+from ffdock._impedance cimport ControlLoop, ForceLimitLaw, ForceSensor, Limit
 
 
 cdef class PaperPath:
@@ -112,7 +112,7 @@ cdef class DockingKernel:
     and for the run's series.
     """
 
-    cdef LoopKernel loop
+    cdef ControlLoop loop
     cdef tuple faces, contacts, sensors, limits
     cdef RigidBody body
     cdef PaperPath path
@@ -121,7 +121,7 @@ cdef class DockingKernel:
     cdef int[::1] contact_guard, limit_guard, contact_output, sensor_output, limit_output
     cdef int[::1] controller_output
     cdef double[::1] forces, gammas, v_ref, a_ref, scratch, a_corrs, tip_acc
-    cdef double[::1] gamma_dots, v_corr_dots
+    cdef double[::1] gamma_dots, v_corr_dots, normals
     cdef readonly object guards, outputs
     cdef double[::1] _guards, _outputs
     cdef Geometry* geometry           # each arm's contact geometry of the last _arms()
@@ -134,11 +134,11 @@ cdef class DockingKernel:
         PyMem_Free(self.geometry)
         PyMem_Free(self.terms)
 
-    def __init__(self, *, LoopKernel loop, tuple faces, tuple contacts, tuple sensors,
+    def __init__(self, *, ControlLoop loop, normals, tuple faces, tuple contacts, tuple sensors,
                  tuple limits, RigidBody body, PaperPath path, int size, int obj, int n_mode,
                  contact_state, sensor_state, limit_state, contact_mode, limit_mode,
                  contact_guard, limit_guard, int n_guard, contact_output, sensor_output,
-                 limit_output, controller_output, int n_output):
+                 limit_output, controller_output, int n_stored, int n_output):
         cdef int n = loop.n_arms, k, most_state = 0, most_mode = 0, most_guard = 0, most_out = 0
         cdef ForceLimitLaw law
         if loop.d != 2 or not (len(faces) == len(contacts) == len(sensors) == len(limits) == n
@@ -172,7 +172,10 @@ cdef class DockingKernel:
         self.sensor_output = _ints("sensor_output", sensor_output, n, 0, n_output - 1)
         self.limit_output = _ints("limit_output", limit_output, n, 0, n_output - most_out)
         self.controller_output = _ints("controller_output", controller_output, n, 0,
-                                       n_output - N_ARM_STORED)
+                                       n_output - n_stored)
+        self.normals = np.ascontiguousarray(normals, dtype=float).reshape(-1)
+        if self.normals.shape[0] != 2 * n:
+            raise ValueError("DockingKernel: expected one grasp normal (2,) per arm")
         self.forces, self.v_ref, self.a_ref = np.zeros(2 * n), np.zeros(2 * n), np.zeros(2 * n)
         self.gammas, self.scratch = np.zeros(n), np.zeros(max(most_state, 1))
         self.a_corrs, self.gamma_dots, self.v_corr_dots = np.zeros(n), np.zeros(n), np.zeros(n)
@@ -187,9 +190,13 @@ cdef class DockingKernel:
     def configuration(self, const double[::1] x, double[::1] q):
         """Write Pinocchio's ``q`` (nq,) of the robot's state into ``q``: the planar root's
         angle as (cos, sin), as :func:`ffdock.dynamics.configuration` does."""
-        cdef int j, nv = self.loop.nv
+        cdef int nv = self.loop.nv
         if x.shape[0] < nv or q.shape[0] != nv + 1:
             raise ValueError(f"DockingKernel.configuration: q must have {nv + 1} entries")
+        self._configuration(x, q)
+
+    cdef inline void _configuration(self, const double[::1] x, double[::1] q) noexcept:
+        cdef int j, nv = self.loop.nv
         q[0], q[1], q[2], q[3] = x[0], x[1], cos(x[2]), sin(x[2])
         for j in range(3, nv):
             q[j + 1] = x[j]
@@ -211,7 +218,6 @@ cdef class DockingKernel:
         cdef ContactLaw contact
         cdef ForceSensor sensor
         cdef ForceLimitLaw law
-        cdef ImpedanceArm arm
         cdef Geometry* g
         cdef ContactTerms* c
         cdef Limit lim
@@ -245,10 +251,9 @@ cdef class DockingKernel:
                       &mode[self.limit_mode[k]], &lim, rate, &self._guards[self.limit_guard[k]],
                       &self._outputs[self.limit_output[k]])
             self.gammas[k], self.a_corrs[k] = lim.gamma, lim.a_corr
-            arm = <ImpedanceArm>self.loop.arms[k]
             for r in range(2):
-                self.v_ref[2 * k + r] += lim.v_corr * arm.n[r]
-                self.a_ref[2 * k + r] += lim.a_corr * arm.n[r]
+                self.v_ref[2 * k + r] += lim.v_corr * self.normals[2 * k + r]
+                self.a_ref[2 * k + r] += lim.a_corr * self.normals[2 * k + r]
 
     cdef void _books(self, double t, const double[::1] x, const int[::1] mode,
                      double[::1] dx) noexcept:
@@ -323,6 +328,61 @@ cdef class DockingKernel:
         self.loop.tip_positions()
         self.path.reference(t, mode[0], &self.v_ref[0], &self.a_ref[0])
         self._arms(t, x, mode, &self.loop.pos[0], &self.loop.vel[0], NULL)
+
+    def series(self, const double[::1] t, const double[:, ::1] X, const int[:, ::1] modes,
+               observation, q, v, const double[::1] hg,
+               const double[::1] com, double[:, :, ::1] tip, double[:, :, ::1] tip_vel,
+               double[:, ::1] centroidal, double[::1] kinetic, double[:, ::1] guards,
+               double[:, ::1] outputs):
+        """Every output and guard at the samples ``(t, X)`` (N,), (N, size) in ``modes``
+        (N, n_mode), without the closed loop's solve: one compiled pass.
+
+        Per sample it writes the robot's Pinocchio ``q`` and ``v`` into the arrays ``q`` and
+        ``v`` and calls ``observation(q, v)``, the Pinocchio pass of an observation
+        (:meth:`ffdock.dynamics.RobotPass.observation`), which returns the tips' Jacobians
+        and the robot's kinetic energy and leaves the centroidal momentum and the centre of
+        mass in the live views ``hg`` (6,) and ``com`` (3,). Writes the tips' positions and
+        velocities ``(N, n_arms, 2)``, ``centroidal`` (N, 9) (``hg`` then ``com``),
+        ``kinetic`` (N,), the guards and every part's outputs, the controllers' stored
+        energies included (functions of the state).
+        """
+        cdef int i, j, k, n = t.shape[0], nv = self.loop.nv
+        cdef const double[::1] x
+        cdef double[::1] qm = q
+        cdef double[::1] vm = v
+        if (X.shape[0] != n or modes.shape[0] != n or tip.shape[0] != n
+                or tip_vel.shape[0] != n or centroidal.shape[0] != n or kinetic.shape[0] != n
+                or guards.shape[0] != n or outputs.shape[0] != n):
+            raise ValueError(f"DockingKernel.series: every array must have {n} samples")
+        if (X.shape[1] != self.size or modes.shape[1] != self.n_mode
+                or qm.shape[0] != nv + 1 or vm.shape[0] != nv or hg.shape[0] != 6
+                or com.shape[0] != 3 or tip.shape[1] != self.n_arms or tip.shape[2] != 2
+                or tip_vel.shape[1] != self.n_arms or tip_vel.shape[2] != 2
+                or centroidal.shape[1] != 9 or guards.shape[1] != self._guards.shape[0]
+                or outputs.shape[1] != self._outputs.shape[0]):
+            raise ValueError("DockingKernel.series: an array's second size does not match "
+                             "the system's layout")
+        for i in range(n):
+            x = X[i]
+            self._configuration(x, qm)
+            for j in range(nv):
+                vm[j] = x[nv + j]
+            jacobians, kinetic[i] = observation(q, v)
+            self.loop.kinematics(x, jacobians)
+            self.path.reference(t[i], modes[i, 0], &self.v_ref[0], &self.a_ref[0])
+            self._arms(t[i], x, modes[i], &self.loop.pos[0], &self.loop.vel[0], NULL)
+            self.loop.stored(x, &self.v_ref[0], &self.gammas[0], &self._outputs[0],
+                             &self.controller_output[0])
+            for k in range(self.n_arms):
+                tip[i, k, 0], tip[i, k, 1] = self.loop.pos[2 * k], self.loop.pos[2 * k + 1]
+                tip_vel[i, k, 0] = self.loop.vel[2 * k]
+                tip_vel[i, k, 1] = self.loop.vel[2 * k + 1]
+            for j in range(6):
+                centroidal[i, j] = hg[j]
+            for j in range(3):
+                centroidal[i, 6 + j] = com[j]
+            guards[i, :] = self._guards
+            outputs[i, :] = self._outputs
 
     def tips(self):
         """The tips' positions and velocities of the last :meth:`rhs` or :meth:`observe`,

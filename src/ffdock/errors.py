@@ -13,8 +13,6 @@ import numbers
 import reprlib
 from collections.abc import Iterable
 
-import numpy as np
-
 __all__ = [
     "FfdockError",
     "InputError",
@@ -145,7 +143,8 @@ def check_number(
         ``"<where>: got <value>; expected <interval>"``.
     """
     accepted = "expected " + _interval(low, high, low_open, high_open)
-    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+    # NumPy's bool is no numbers.Real: refused with bool, without importing NumPy here.
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise cls(where, f"got {show(value)} of type {type(value).__name__}", accepted)
     try:
         x = float(value)
@@ -169,16 +168,25 @@ def check_fields(obj, rules: dict[str, dict]) -> None:
     """Validate every field of the dataclass ``obj`` with :func:`check_number`.
 
     ``rules`` maps a field name to :func:`check_number`'s keyword arguments
-    (e.g. :data:`POSITIVE`); a field without a rule need only be finite. The
+    (e.g. :data:`POSITIVE`); a field without a rule need only be finite; a field
+    whose default is a tuple is a vector of that many numbers, each checked. The
     message names the field as ``ClassName.field``.
     """
     prefix = type(obj).__name__
     for f in dataclasses.fields(obj):
-        check_number(f"{prefix}.{f.name}", getattr(obj, f.name), **rules.get(f.name, {}))
+        value = getattr(obj, f.name)
+        if isinstance(f.default, tuple):  # a vector of numbers: its size and each entry
+            arr = check_finite_array(f"{prefix}.{f.name}", value, (len(f.default),))
+            for i, entry in enumerate(arr):
+                check_number(f"{prefix}.{f.name}[{i}]", entry, **rules.get(f.name, {}))
+            continue
+        check_number(f"{prefix}.{f.name}", value, **rules.get(f.name, {}))
 
 
 def check_finite_array(where: str, value: Iterable[float], shape: tuple[int, ...]):
     """Return ``value`` as a float array of ``shape`` with finite entries, or raise."""
+    import numpy as np  # here, so that `import ffdock` (which imports this module) stays light
+
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

@@ -53,14 +53,30 @@ EPS = float(np.finfo(float).eps)
 #: A switch's guard this close to zero where a piece stops switches there too.
 _SIMULTANEOUS = 1e-9
 
+#: Half the step (s) of the central difference of the solver's dense output that gives the
+#: state's rate at a sample (see _Recorder).
+RATE_STEP = 1e-6
+
 
 class _Recorder:
-    """The samples of the grid that the pieces cover, with the mode each was in."""
+    """The samples of the grid that the pieces cover, with the mode each was in.
+
+    Each sample's state comes from the solver's dense output, and so does its rate: the
+    central difference of the dense output over ``RATE_STEP`` either side, in one evaluation
+    with the states. The energy books read their powers there (the rates of the states that
+    integrate them), so the run's series need no second evaluation of the closed loop. The
+    dense output is a polynomial on each step (degree 7 for DOP853): the difference's error is
+    ``RATE_STEP^2 / 6`` times its third derivative, and its round-off ``eps |x| / RATE_STEP``,
+    both about 1e-9 of a power of the paper's run; a sample within ``RATE_STEP`` of a step's
+    end differences that step's interpolant a microsecond past it. CVODE's samples take the
+    right-hand side's rate instead (see _cvode_piece).
+    """
 
     def __init__(self, grid: np.ndarray) -> None:
         self.grid, self.next_index = grid, 0
         self.t: list[np.ndarray] = []
         self.x: list[np.ndarray] = []
+        self.dx: list[np.ndarray] = []
         self.modes: list[np.ndarray] = []
 
     def pending(self, t_b: float, last: bool) -> np.ndarray:
@@ -68,13 +84,21 @@ class _Recorder:
         k = np.searchsorted(self.grid, t_b, side="right" if last else "left")
         return self.grid[self.next_index : k]
 
-    def add(self, ts: np.ndarray, X: np.ndarray, mode: np.ndarray) -> None:
-        """Record the first ``len(ts)`` pending samples, the states ``X`` at ``ts``."""
+    def add(self, ts: np.ndarray, X: np.ndarray, dX: np.ndarray, mode: np.ndarray) -> None:
+        """Record the first ``len(ts)`` pending samples, the states ``X`` at ``ts`` and their
+        rates ``dX``."""
         if ts.size:
             self.t.append(ts)
             self.x.append(np.ascontiguousarray(X))
+            self.dx.append(np.ascontiguousarray(dX))
             self.modes.extend([mode] * ts.size)
             self.next_index += ts.size
+
+    def add_dense(self, ts: np.ndarray, dense, mode: np.ndarray) -> None:
+        """Record the samples ``ts`` from a step's dense output ``dense``, rates included."""
+        n = ts.size
+        y = dense(np.concatenate([ts, ts - RATE_STEP, ts + RATE_STEP]))
+        self.add(ts, y[:, :n].T, ((y[:, 2 * n :] - y[:, n : 2 * n]) / (2.0 * RATE_STEP)).T, mode)
 
     def mark(self) -> tuple[int, int, int]:
         """Where the samples stand, for :meth:`rollback`."""
@@ -83,12 +107,13 @@ class _Recorder:
     def rollback(self, mark: tuple[int, int, int]) -> None:
         """Drop the samples recorded since ``mark``."""
         self.next_index, n, m = mark
-        del self.t[n:], self.x[n:], self.modes[m:]
+        del self.t[n:], self.x[n:], self.dx[n:], self.modes[m:]
 
-    def samples(self, size: int) -> tuple[np.ndarray, np.ndarray]:
+    def samples(self, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The sample times (N,), states (N, size) and their rates (N, size)."""
         if not self.t:
-            return np.empty(0), np.empty((0, size))
-        return np.concatenate(self.t), np.vstack(self.x)
+            return np.empty(0), np.empty((0, size)), np.empty((0, size))
+        return np.concatenate(self.t), np.vstack(self.x), np.vstack(self.dx)
 
 
 class _Guards:
@@ -180,7 +205,7 @@ def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress, rea
         ts = rec.pending(t_end, last and status == "end")
         if ts.size:
             dense = solver.dense_output() if dense is None else dense
-            rec.add(ts, dense(ts).T, guards.mode)
+            rec.add_dense(ts, dense, guards.mode)
         x_end = dense(t_end) if status == "switch" else y_new.copy()
         reached[0] = t_end
         if progress is not None:
@@ -216,6 +241,8 @@ def _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress) -> _Piec
     the runaway (``V_RUNAWAY`` less the largest speed) and the budget
     (``solver.max_nfev`` less the evaluations so far, plus one half). A budget that
     runs out inside a step stops the piece near that step's start, with all before it.
+    The samples' rates are the right-hand side at them (CVODE gives no dense output to
+    difference), one evaluation per sample, not counted in ``nfev``.
     """
     CVODE = _cvode(sv.method)
     mode, n_g = guards.mode, guards.index.size
@@ -239,10 +266,16 @@ def _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress) -> _Piec
 
     eventsfn.terminal = [*(bool(b) for b in guards.terminal), True, True]
     eventsfn.direction = [*(int(d) for d in guards.direction), -1, -1]
+
+    def record(times, states):  # CVODE interpolates no rates: the rhs's, not counted
+        nfev, states = system.nfev, np.array(states).reshape(len(times), system.size)
+        rates = [system.rhs(float(s), y, mode) for s, y in zip(times, states, strict=True)]
+        system.nfev = nfev
+        rec.add(times, states, np.array(rates).reshape(states.shape), mode)
+
     ts = rec.pending(t_stop, last)
-    start = ts.size > 0 and ts[0] <= t
-    if start:
-        rec.add(ts[:1], x[None].copy(), mode)
+    if ts.size and ts[0] <= t:
+        record(ts[:1], x[None])
         ts = ts[1:]
     inner = ts[ts < t_stop]
     tspan = np.concatenate([[t], inner, [t_stop]])
@@ -266,7 +299,7 @@ def _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress) -> _Piec
     samples = sol.y[1 : 1 + n_out]
     if status == "end" and not (last and ts.size and ts[-1] >= t_stop):
         samples = samples[: inner.size]
-    rec.add(tspan[1 : 1 + len(samples)], np.array(samples), mode)
+    record(tspan[1 : 1 + len(samples)], samples)
     if progress is not None:
         progress(t_end)
     return _Piece(t_end, x_end, status, fired, sol.message)
@@ -355,9 +388,9 @@ def simulate(scenario: Scenario, *, progress=None) -> Result:
     names = system.robot.tips
 
     def result(status, message="", t_fail=None):
-        t_s, X = rec.samples(system.size)
+        t_s, X, dX = rec.samples(system.size)
         return collect(
-            system, t_s, X, rec.modes, events=tuple(sorted(events, key=lambda e: e.t)),
+            system, t_s, X, dX, rec.modes, events=tuple(sorted(events, key=lambda e: e.t)),
             status=status, message=message, t_fail=t_fail, nfev=nfev, n_pieces=n_pieces,
             wall_time_s=time.perf_counter() - t_start,
         )  # fmt: skip

@@ -19,8 +19,8 @@ law and controller, then the object. The part's compiled kernels are composed by
 :class:`ffdock._system.DockingKernel`, which runs the right-hand side.
 
 The grasp geometry at ``t = 0`` (MODEL.md section 2, for any number of arms):
-the object is at rest, centred at the centroid of the tips, its x-axis along
-the outward normal of the first arm's face; each arm presses a flat face whose
+the object (at rest, or moving with ``[object] twist0``) is centred at the centroid
+of the tips, its x-axis along the outward normal of the first arm's face; each arm presses a flat face whose
 outward normal points from the centre to that arm's tip and whose plane passes
 through the tip, so that every tip touches its face with zero force. Each
 arm's grasp normal (``P = n n^T`` of the controller) and squeeze direction is
@@ -40,10 +40,10 @@ import pinocchio as pin
 
 from . import dynamics as dy
 from ._ext import load
+from .controllers import control_loop
 from .errors import InputError
 from .grasp import CONTACT_OUTPUTS, Face
 from .hybrid import SWITCH_HYSTERESIS
-from .impedance import ARM_BOOKS, ARM_STORED, ClosedLoop
 from .scenario import Scenario
 
 _system = load("_system")
@@ -175,7 +175,7 @@ class DockingSystem:
         self.tip0 = np.array([dy.tip_position(robot, data, self.q0, tip) for tip in robot.tips])
         self.obj0, self.faces, self.squeeze = _grasp_geometry(self.tip0, robot.tips)
         layout, fl, cp, sn = _Layout(), sc.force_limit, sc.contact, sc.sensor
-        nv, nf, d = robot.nv, 3, 2
+        nv, d = robot.nv, 2
         layout.add(
             "robot", None, robot, states=_robot_states(robot, "q") + _robot_states(robot, "v")
         )
@@ -190,16 +190,16 @@ class DockingSystem:
                 outputs=fl.OUTPUTS,
             )  # fmt: skip
             layout.add(
-                "controller", k, sc.controller, states=(*_controller_states(nf, d), *ARM_BOOKS),
-                outputs=ARM_STORED,
+                "controller", k, sc.controller, states=sc.controller.arm_states(d),
+                outputs=sc.controller.STORED,
             )  # fmt: skip
         layout.add("object", None, sc.object, states=OBJECT_STATES)
         self.parts = tuple(layout.parts)
         self.size, self.n_modes = layout.size["states"], layout.size["modes"]
         self.n_guards, self.n_outputs = layout.size["guards"], layout.size["outputs"]
         self.guard_list = tuple(g for part in self.parts for g in _guards(part))
-        self.loop = ClosedLoop(
-            robot, sc.controller, sc.foundation, normals=self.squeeze,
+        self.loop, self._pass = control_loop(
+            sc.controller, robot, sc.foundation, normals=self.squeeze,
             offsets=[p.states.start for p in self.parts_of("controller")], size=self.size,
         )  # fmt: skip
         tr = sc.trajectory
@@ -207,7 +207,8 @@ class DockingSystem:
         limits, contacts = self.parts_of("force_limit"), self.parts_of("contact")
         sensors = self.parts_of("sensor")
         self.kernel = _system.DockingKernel(
-            loop=self.loop.kernel,
+            loop=self.loop,
+            normals=self.squeeze,
             faces=self.faces,
             contacts=tuple(cp.kernel() for _ in range(n)),
             sensors=tuple(sn.kernel() for _ in range(n)),
@@ -229,9 +230,9 @@ class DockingSystem:
             sensor_output=[p.outputs.start for p in sensors],
             limit_output=[p.outputs.start for p in limits],
             controller_output=[p.outputs.start for p in self.parts_of("controller")],
+            n_stored=len(sc.controller.STORED),
             n_output=self.n_outputs,
         )
-        self._pass = self.loop.pinocchio
         self._q = np.zeros(robot.nq)
         self._v = slice(nv, 2 * nv)
         self.nfev = 0
@@ -239,11 +240,11 @@ class DockingSystem:
         self._recent: list[tuple] = [(None, None, None, None)] * _CACHE_SIZE
         self._recent_next = 0
         self._tip_velocities = None
-        books = [
-            p.states.start + i
+        books = [  # the states that integrate a book (work, dissipation): no rate reads them
+            p.states.start + p.state_names.index(b.source)
             for p in self.parts
-            for i, name in enumerate(p.state_names)
-            if p.kind == "contact" or (p.kind == "controller" and name in ARM_BOOKS)
+            for b in getattr(p.params, "BOOKS", ())
+            if b.kind != "stored" and b.source in p.state_names
         ]
         self._read = np.setdiff1d(np.arange(self.size), books).astype(np.intc)
 
@@ -279,12 +280,14 @@ class DockingSystem:
         )
 
     def initial_state(self) -> np.ndarray:
-        """State at t = 0: everything at rest, the object where the grasp geometry puts it."""
+        """State at t = 0: the robot at rest, the object where the grasp geometry puts it,
+        moving with its ``twist0`` (at rest by default)."""
         x = np.zeros(self.size)
         robot = self.part("robot").states
         x[robot.start : robot.start + self.robot.nv] = dy.minimal_coordinates(self.robot, self.q0)
         obj = self.part("object").states
         x[obj.start : obj.start + 3] = self.obj0
+        x[obj.start + 3 : obj.start + 6] = self.scenario.object.twist0
         return x
 
     def initial_mode(self, x: np.ndarray) -> np.ndarray:
@@ -332,8 +335,8 @@ class DockingSystem:
         Forward differences in the compiled kernel
         (:meth:`ffdock._system.DockingKernel.jacobian`): one right-hand side per column, the
         Pinocchio pass re-run only for the robot's ``q`` and ``v`` columns. The columns of
-        the energy books (the contacts' states and the controllers' books), which no
-        derivative reads, are zero without an evaluation. Its evaluations (one per other
+        the states that integrate an energy book (the parts' works and dissipations), which
+        no derivative reads, are zero without an evaluation. Its evaluations (one per other
         column, and one at ``x``) are counted in ``nfev``.
         """
         x = np.ascontiguousarray(x, dtype=float)
@@ -355,43 +358,47 @@ class DockingSystem:
         return {key: value[0] for key, value in out.items()}
 
     def samples(
-        self, t: np.ndarray, X: np.ndarray, modes: list[np.ndarray]
+        self, t: np.ndarray, X: np.ndarray, modes: list[np.ndarray] | np.ndarray
     ) -> dict[str, np.ndarray]:
         """Everything the parts show at the states ``X`` (N, size), times ``t`` (N,), ``modes``.
 
-        One evaluation of :meth:`rhs` per sample, not counted in ``nfev``; its Pinocchio
-        pass (``computeAllTerms``) also leaves the robot's centroidal momentum and kinetic
-        energy, which this reads.
+        One compiled pass over the samples (:meth:`ffdock._system.DockingKernel.series`),
+        without the closed loop's solve: per sample a Pinocchio pass of observation
+        (:meth:`ffdock.dynamics.RobotPass.observation`: forward kinematics, the tips'
+        Jacobians, the centroidal momentum, the kinetic energy), then the compiled parts.
+        Every output is a function of the state; the rates of the energy books come from the
+        solver (:mod:`ffdock.simulate`). Not counted in ``nfev``.
 
         Returns
         -------
         dict
-            Time-major arrays: ``dx`` (N, size) the state's derivatives, whose entries of
-            the energy books are their powers (W); ``tip`` and ``tip_vel`` (N, n_arms, 2);
-            ``momentum`` (N, 3) the robot's ``(p_x, p_y, L_z)`` about the world origin;
-            ``kinetic`` (N,) its kinetic energy ``v^T M v / 2`` (J); ``guards`` and
-            ``outputs``.
+            Time-major arrays: ``tip`` and ``tip_vel`` (N, n_arms, 2); ``momentum`` (N, 3)
+            the robot's ``(p_x, p_y, L_z)`` about the world origin; ``kinetic`` (N,) its
+            kinetic energy ``v^T M v / 2`` (J); ``guards`` and ``outputs``.
         """
-        n, kernel, q, data = len(t), self.kernel, self._q, self._pass.data
-        dynamics, v = self._pass.dynamics, self._v
+        t = np.ascontiguousarray(t, dtype=float).reshape(-1)
+        n = t.size
+        X = np.ascontiguousarray(X, dtype=float).reshape(n, self.size)
+        modes = np.ascontiguousarray(modes, dtype=np.intc).reshape(n, self.n_modes)
         out = {
-            "dx": np.empty((n, self.size)),
             "tip": np.empty((n, self.n_arms, 2)),
             "tip_vel": np.empty((n, self.n_arms, 2)),
-            "momentum": np.empty((n, 3)),
             "kinetic": np.empty(n),
             "guards": np.empty((n, self.n_guards)),
             "outputs": np.empty((n, self.n_outputs)),
         }
-        for i in range(n):
-            x = X[i]
-            kernel.configuration(x, q)
-            out["dx"][i] = kernel.rhs(float(t[i]), x, modes[i], dynamics(q, x[v]))
-            out["tip"][i], out["tip_vel"][i] = kernel.tips()
-            p, L = dy.momentum_from_data(data)
-            out["momentum"][i] = p[0], p[1], L[2]
-            out["kinetic"][i] = data.kinetic_energy
-            out["guards"][i], out["outputs"][i] = kernel.guards, kernel.outputs
+        centroidal = np.empty((n, 9))
+        robot_pass = self._pass
+        self.kernel.series(
+            t, X, modes, robot_pass.observation, self._q, np.empty(self.robot.nv),
+            robot_pass.hg, robot_pass.com, out["tip"], out["tip_vel"], centroidal,
+            out["kinetic"], out["guards"], out["outputs"],
+        )  # fmt: skip
+        # Pinocchio's hg is taken at the centre of mass c with world axes; about the world
+        # origin L = L_G + c x p (dynamics.momentum_from_data, for every sample at once).
+        p, L_G, c = centroidal[:, :3], centroidal[:, 3:6], centroidal[:, 6:]
+        L = L_G + np.cross(c, p)
+        out["momentum"] = np.column_stack([p[:, 0], p[:, 1], L[:, 2]])
         return out
 
     def book_jumps(
@@ -471,15 +478,6 @@ class DockingSystem:
 def _robot_states(robot: dy.Robot, prefix: str) -> tuple[str, ...]:
     base = ("x", "y", "phi") if robot.root == "planar" else ("x",)
     return tuple(f"{prefix}_{name}" for name in (*base, *robot.joint_names))
-
-
-def _controller_states(nf: int, d: int) -> tuple[str, ...]:
-    axes = ("x", "y", "phi")[:nf]
-    return (
-        *(f"q_f_{a}" for a in axes),
-        *(f"q_f_dot_{a}" for a in axes),
-        *(f"z_{a}" for a in ("x", "y")[:d]),
-    )
 
 
 def _guards(part: Part) -> list[Guard]:
