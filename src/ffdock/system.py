@@ -33,8 +33,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
+import pinocchio as pin
 
 from . import dynamics as dy
 from ._ext import load
@@ -45,6 +47,7 @@ from .hybrid import SWITCH_HYSTERESIS
 from .scenario import Scenario
 
 _system = load("_system")
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 __all__ = ["PHASES", "DockingSystem", "Guard", "Part"]
 
@@ -236,6 +239,14 @@ class DockingSystem:
         # The guard values of the last _CACHE_SIZE right-hand sides, a ring (see guard_values).
         self._recent: list[tuple] = [(None, None, None, None)] * _CACHE_SIZE
         self._recent_next = 0
+        self._tip_velocities = None
+        books = [  # the states that integrate a book (work, dissipation): no rate reads them
+            p.states.start + p.state_names.index(b.source)
+            for p in self.parts
+            for b in getattr(p.params, "BOOKS", ())
+            if b.kind != "stored" and b.source in p.state_names
+        ]
+        self._read = np.setdiff1d(np.arange(self.size), books).astype(np.intc)
 
     # ------------------------------------------------------------------ parts
     def parts_of(self, kind: str) -> tuple[Part, ...]:
@@ -318,6 +329,29 @@ class DockingSystem:
         self._recent_next = (i + 1) % _CACHE_SIZE
         return dx
 
+    def jacobian(self, t: float, x: np.ndarray, mode: np.ndarray) -> np.ndarray:
+        """``d rhs / d x`` (size, size) at ``(t, x)`` with the modes held, for implicit methods.
+
+        Forward differences in the compiled kernel
+        (:meth:`ffdock._system.DockingKernel.jacobian`): one right-hand side per column, the
+        Pinocchio pass re-run only for the robot's ``q`` and ``v`` columns. The columns of
+        the states that integrate an energy book (the parts' works and dissipations), which
+        no derivative reads, are zero without an evaluation. Its evaluations (one per other
+        column, and one at ``x``) are counted in ``nfev``.
+        """
+        x = np.ascontiguousarray(x, dtype=float)
+        kernel, q, v, n = self.kernel, self._q, self._v, self.size
+        dynamics = self._pass.dynamics
+
+        def robot_pass(xs):
+            kernel.configuration(xs, q)
+            return dynamics(q, xs[v])
+
+        out = np.empty((n, n))
+        kernel.jacobian(t, x, mode, robot_pass, 2 * self.robot.nv, self._read, out)
+        self.nfev += self._read.size + 1
+        return out
+
     def sample(self, t: float, x: np.ndarray, mode: np.ndarray) -> dict[str, np.ndarray]:
         """Everything the parts show at ``(t, x)`` in ``mode``: :meth:`samples` at one instant."""
         out = self.samples(np.array([t]), np.asarray(x, dtype=float)[None], [mode])
@@ -395,12 +429,24 @@ class DockingSystem:
         array it evaluated the right-hand side on before the three evaluations of
         DOP853's dense output: those come from the last right-hand sides (``x`` by
         identity, and ``t``, ``mode``). Other states (the solver's while it
-        locates an event) take :meth:`observe`.
+        locates an event, CVODE's at every step) take a forward kinematics pass and
+        the compiled contacts, sensors and force-limit laws (:meth:`observe` without
+        the momentum).
         """
         for entry in self._recent:
             if entry[0] is x and entry[1] == t and entry[2] is mode:
                 return entry[3]
-        return self.observe(t, x, mode)["guards"]
+        if self._tip_velocities is None:  # the tips' velocities of a forward kinematics pass
+            model, data = self.robot.model, self._pass.data
+            self._tip_velocities = tuple(
+                partial(pin.getFrameVelocity, model, data, f, _LWA) for f in self.robot.tip_frames
+            )
+        q, v = self._q, x[self._v]
+        self.kernel.configuration(x, q)
+        pin.forwardKinematics(self.robot.model, self._pass.data, q, v)
+        pin.updateFramePlacements(self.robot.model, self._pass.data)
+        self.kernel.observe(t, x, mode, np.array([get().linear for get in self._tip_velocities]))
+        return self.kernel.guards.copy()
 
     def observe(self, t: float, x: np.ndarray, mode: np.ndarray) -> dict[str, np.ndarray]:
         """What the parts show at ``(t, x)`` in ``mode``, without the closed loop's solve.
