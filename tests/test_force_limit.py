@@ -521,7 +521,8 @@ def _row(index, kg, m, *, status="ok", in_band=True, crushed=False, peak=41.0, l
     row = {"index": index, "contact.K_g": kg, "object.mass": m, "status": status,
            "in_band": in_band, "crushed": crushed}  # fmt: skip
     for arm in ("R", "L"):
-        row.update({f"peak_F_{arm}": peak, f"dock_F_min_{arm}": lo, f"dock_F_max_{arm}": hi})
+        row.update({f"peak_F_{arm}": peak, f"dock_F_min_{arm}": lo, f"dock_F_max_{arm}": hi,
+                    f"first_time_at_F_lim_{arm}": None if lo is None else 1.9})  # fmt: skip
     return {"sensor.tau": 0.0, **{c: None for c in columns(("R", "L"))}, **row}
 
 
@@ -546,7 +547,7 @@ def test_force_map_colours_each_run_by_its_verdict_and_writes_its_peak():
     for patch in ax.patches:  # one polygon per run, at its (mass, K_g) cell
         (x0, y0), (x1, y1) = patch.get_xy().min(axis=0), patch.get_xy().max(axis=0)
         cells[(math.sqrt(x0 * x1), math.sqrt(y0 * y1))] = patch.get_facecolor()
-    expected = {(1.0, 1e2): "in band", (100.0, 1e2): "out of band", (1.0, 1e5): "crushed",
+    expected = {(1.0, 1e2): "in band", (100.0, 1e2): "above and below the band", (1.0, 1e5): "crushed",
                 (100.0, 1e5): "failed"}  # fmt: skip
     assert len(cells) == 4
     for (m, kg), verdict in expected.items():

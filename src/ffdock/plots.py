@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import io
 import math
+import os
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -24,47 +26,128 @@ from matplotlib.figure import Figure
 from .io import atomic_write_bytes
 from .scenario import value_text
 
-__all__ = ["FIGURES", "figures", "plot_all", "plot_force_band", "plot_force_map"]
+__all__ = ["DPI", "FIGURES", "figures", "plot_all", "plot_force_band", "plot_force_map"]
 
-_COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown")
+#: Resolution of every PNG the figures are written at, dots per inch.
+DPI = 100
+
+# One style for every figure. An arm keeps its colour and its line style everywhere (arms
+# whose curves coincide, as the paper's two do until t0, show as a dashed line over a solid
+# one); an element of the energy books keeps its colour in every panel and figure.
+_COLOURS = ("tab:blue", "tab:red", "tab:purple", "tab:orange", "tab:brown", "tab:cyan")
+_STYLES = ("-", "--", "-.", ":")
+_WIDTHS = (2.2, 1.5)  # the first arm drawn wider, so the second one's dashes show on it
+_ELEMENTS = {
+    "robot": "0.3",  # the robot's kinetic energy, and the actuators' port into it
+    "object": "tab:olive",
+    "contact": "tab:orange",
+    "controller": "tab:purple",  # M_c, K_c, R_c
+    "foundation mass": "tab:cyan",  # M_f, I_f
+    "foundation spring": "tab:brown",  # K_f, R_f
+    "drive": "tab:pink",  # the controller's drive into the foundation
+    "feedback": "goldenrod",  # the foundation's velocity feedback
+}
+_BAND = {"color": "tab:green", "alpha": 0.15}
+_F_LIM = {"color": "k", "ls": "--", "lw": 1.0}
+_CRUSH = "#c2185b"
+_T0 = {"color": "0.55", "ls": ":", "lw": 1.2}
+#: Events marked on a curve: kind -> (marker, filled, what the legend calls it).
+_EVENTS = {
+    "force_control_on": ("^", True, "force control on"),
+    "force_control_off": ("v", False, "force control off"),
+    "below_F_lim": ("v", False, "below F_lim"),
+    "contact_lost": ("X", False, "contact lost"),
+}
+#: Normal force (fraction of F_lim) below which the friction ratio is not drawn: while the
+#: grippers close on the object both forces are small and their ratio (3 at first touch on
+#: the paper run) says nothing about what holding the object needs.
+FRICTION_FLOOR = 0.1
 
 
 def _colour(k: int) -> str:
     return _COLOURS[k % len(_COLOURS)]
 
 
-def _figure():
-    fig = Figure(figsize=(7.0, 4.5), layout="constrained")
+def _arm(k: int, **extra) -> dict:
+    """Line properties of arm ``k``: its colour, style and width."""
+    return {"color": _colour(k), "ls": _STYLES[k % len(_STYLES)],
+            "lw": _WIDTHS[min(k, len(_WIDTHS) - 1)], **extra}  # fmt: skip
+
+
+def _in_colour(k: int, colour: str) -> dict:
+    """Line properties of arm ``k`` in an element's ``colour``: the first arm wide and light,
+    the others thin and dashed on it, so that arms drawn in one colour stay apart."""
+    if k == 0:
+        return {"color": colour, "lw": 2.8, "alpha": 0.5}
+    return {"color": colour, "ls": _STYLES[k % len(_STYLES)], "lw": 1.3}
+
+
+def _scaled(values: np.ndarray) -> tuple[np.ndarray, str]:
+    """``values`` over a power of ten and that power's text (``"1e-9 "``, or ``""`` for 1),
+    for an axis label that carries the scale (no offset text to collide with a title)."""
+    peak = float(np.nanmax(np.abs(values))) if values.size else 0.0
+    if not np.isfinite(peak) or peak == 0.0 or 1e-2 <= peak < 1e3:
+        return values, ""
+    scale = 10.0 ** math.floor(math.log10(peak))
+    return values / scale, f"{_tick_text(scale)} "
+
+
+def _figure(width=7.5, height=4.6, *, rows=1, legend=0.0, top=0.45, left=0.8, bottom=0.55,
+            gap=0.35):  # fmt: skip
+    """A figure (Agg canvas) and its ``rows`` axes, margins in inches, no layout engine.
+
+    Fixed margins draw each figure once (a layout engine draws it twice); ``legend``
+    inches on the right hold a legend placed by :func:`_legend_right`.
+    """
+    fig = Figure(figsize=(width, height))
     FigureCanvasAgg(fig)
-    return fig, fig.add_subplot()
+    axes = fig.subplots(
+        rows, 1, sharex=True, squeeze=False,
+        gridspec_kw={"left": left / width, "right": 1 - (0.2 + legend) / width,
+                     "bottom": bottom / height, "top": 1 - top / height,
+                     "hspace": gap * rows / max(height - top - bottom - gap * (rows - 1), 0.5)},
+    )[:, 0]  # fmt: skip
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    return fig, (axes[0] if rows == 1 else list(axes))
+
+
+def _legend_right(ax, **kw):
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+                     fontsize="small", **kw)  # fmt: skip
 
 
 def _save(fig: Figure, path: Path) -> Path:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120)
+    fig.savefig(buf, format="png", dpi=DPI)
     return atomic_write_bytes(path, buf.getvalue())
 
 
 def _t0_line(ax, result):
-    ax.axvline(result.scenario.trajectory.t0, color="0.6", ls=":", lw=1, label="t0 (grasp → dock)")
+    ax.axvline(result.scenario.trajectory.t0, **_T0, label="t0 (grasp → dock)")
 
 
 def _title(fig_no: int | None, text: str) -> str:
     return f"Fig {fig_no}: {text}" if fig_no else text[0].upper() + text[1:]
 
 
+def _start_end(ax, xy: np.ndarray, colour: str, label: str | None = None) -> None:
+    """Start (circle) and end (square) markers of a path ``xy`` (N, 2)."""
+    ax.plot(*xy[0], "o", color=colour, ms=7, mfc="white", mew=2,
+            label=f"start{label and ', ' + label or ''}")  # fmt: skip
+    ax.plot(*xy[-1], "s", color=colour, ms=7, label=f"end{label and ', ' + label or ''}")
+
+
 def _tip_path(result, k: int, fig_no: int | None):
-    fig, ax = _figure()
+    fig, ax = _figure(8.5, 4.8, legend=1.6)
     ax.plot(result.tip_ref[:, k, 0], result.tip_ref[:, k, 1], "k--", lw=1.2, label="reference")
     ax.plot(result.tip[:, k, 0], result.tip[:, k, 1], color=_colour(k), lw=1.8, label="actual")
-    ax.plot(*result.tip[0, k], "o", color=_colour(k), ms=5, label="start")
-    ax.set(
-        xlabel="X tip (m)",
-        ylabel="Y tip (m)",
-        title=_title(fig_no, f"reference and actual tip displacement, {result.tips[k]}"),
-    )
-    ax.grid(alpha=0.3)
-    ax.legend()
+    _start_end(ax, result.tip[:, k], _colour(k))
+    ax.plot(*result.tip_ref[-1, k], "k+", ms=10, mew=1.5, label="end, reference")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set(xlabel="X tip (m)", ylabel="Y tip (m)")
+    ax.set_title(_title(fig_no, f"reference and actual tip path, {result.tips[k]}"), loc="left")
+    _legend_right(ax)
     return fig
 
 
@@ -79,207 +162,263 @@ def _tip_coordinate(result, k: int, axis: int, fig_no: int | None):
         ylabel=f"{name} tip (m)",
         title=_title(fig_no, f"tip {name} displacement of {result.tips[k]} versus time"),
     )
-    ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize="small")
     return fig
 
 
+def _base_rotation_peak(result) -> tuple[float, float]:
+    """``(t, rotation)``: when the base turned farthest from its start, and by how much (deg)."""
+    turn = np.degrees(result.base[:, 2] - result.base[0, 2])
+    i = int(np.argmax(np.abs(turn)))
+    return float(result.t[i]), float(turn[i])
+
+
 def _base_rotation(result):
-    fig, ax = _figure()
-    ax.plot(result.t, np.degrees(result.base[:, 2]), color="0.2", lw=1.8, label="base angle phi")
+    fig, ax = _figure(legend=2.3)
+    phi = np.degrees(result.base[:, 2])
+    ax.plot(result.t, phi, color=_ELEMENTS["robot"], lw=1.8, label="base angle phi")
     _t0_line(ax, result)
+    t_peak, peak = _base_rotation_peak(result)
+    end = float(phi[-1] - phi[0])
+    ax.plot(t_peak, phi[0] + peak, "o", color="k", ms=7, mfc="white", mew=2,
+            label=f"largest: {peak:.2f} deg at {t_peak:.2f} s")  # fmt: skip
+    ax.plot(result.t[-1], phi[-1], "s", color="k", ms=7,
+            label=f"end: {end:.2f} deg at {result.t[-1]:.2f} s")  # fmt: skip
+    ax.annotate(f"{peak:.2f} deg", (t_peak, phi[0] + peak), textcoords="offset points",
+                xytext=(0, 8), ha="center", va="bottom")  # fmt: skip
+    ax.annotate(f"{end:.2f} deg", (result.t[-1], phi[-1]), textcoords="offset points",
+                xytext=(-6, 8), ha="right", va="bottom")  # fmt: skip
+    ax.margins(y=0.12)
     ax.set(
         xlabel="time (s)",
         ylabel="phi (deg)",
         title="Fig 14: robot base rotation versus time (no attitude control)",
     )
-    ax.grid(alpha=0.3)
-    ax.legend()
+    _legend_right(ax)
     return fig
 
 
-def _event_marks(ax, result, kinds, style):
-    for e in result.events:
-        if e.kind in kinds:
-            ax.axvline(e.t, **style)
+def _mark_events(ax, result, values: np.ndarray, kinds=_EVENTS, after=None) -> None:
+    """Mark each arm's events of ``kinds`` on its curve ``values`` (N, n_arms), one legend
+    entry per arm and kind; with ``after`` (tip -> s or None), only those after that time."""
+    for k, tip in enumerate(result.tips):
+        for kind, (marker, filled, what) in kinds.items():
+            ts = [e.t for e in result.events if e.kind == kind and e.arm == tip]
+            since = (after or {}).get(tip)
+            ts = [t for t in ts if since is None or t > since]
+            if ts:
+                ax.plot(ts, np.interp(ts, result.t, values[:, k]), marker, color=_colour(k),
+                        ms=9 if k == 0 else 6, mew=1.8, mfc=_colour(k) if filled else "white",
+                        ls="none", label=f"{what}, {tip}", zorder=5)  # fmt: skip
 
 
 def _forces(result):
-    fig, ax = _figure()
-    for k, tip in enumerate(result.tips):
-        ax.plot(result.t, result.force[:, k], color=_colour(k), lw=1.8, label=f"gripper, {tip}")
-    ax.axhline(result.F_lim, color="k", ls="--", lw=1, label=f"F_lim = {result.F_lim:g} N")
+    fig, ax = _figure(8.8, 4.8, legend=2.9)
     crush = result.scenario.contact.crush_limit
-    ax.axhline(crush, color="tab:purple", ls="-.", lw=1, label=f"crush limit = {crush:g} N")
+    force = result.force
+    (lo, hi), f_lim = _band(result), result.F_lim
+    ax.axhspan(lo, hi, **_BAND, label=f"docking band [{lo:g}, {hi:g}] N")
+    ax.axhline(f_lim, **_F_LIM, label=f"F_lim = {f_lim:g} N")
+    for k, tip in enumerate(result.tips):
+        ax.plot(result.t, force[:, k], **_arm(k), label=f"gripper, {tip}")
     _t0_line(ax, result)
+    first = result.first_time_at_F_lim()
+    for k, (tip, t) in enumerate(first.items()):
+        if t is not None:
+            ax.plot(t, f_lim, "o", color=_colour(k), ms=13 if k == 0 else 7, mfc="none", mew=2,
+                    label=f"F_lim first reached, {tip}: {t:.2f} s", zorder=6)  # fmt: skip
+    # Force control's first start is that ring; its later starts and its stops are marked.
+    _mark_events(ax, result, force, _EVENTS, after=first)
+    top = 1.12 * max(float(force.max()), hi, f_lim)
+    if crush <= top:
+        ax.axhline(crush, color=_CRUSH, ls="-.", lw=1, label=f"crush limit = {crush:g} N")
+    else:  # off the scale: a mark on the top edge, so that the forces keep the axes' height
+        ax.plot([0.985], [top], "^", color=_CRUSH, ms=9, clip_on=False, zorder=6,
+                transform=ax.get_yaxis_transform(),
+                label=f"crush limit = {crush:g} N (above the axes)")  # fmt: skip
+    ax.set_ylim(min(0.0, float(force.min())), top)
     lost = [e for e in result.events if e.kind == "grasp_lost"]
     crushed = [e for e in result.events if e.kind == "crush"]
     if lost:
         ax.plot([e.t for e in lost], [0.0] * len(lost), "kx", ms=9, mew=2, label="grasp lost")
     if crushed:
-        ax.plot(
-            [e.t for e in crushed],
-            [crush] * len(crushed),
-            "v",
-            color="tab:purple",
-            ms=8,
-            label="crush",
-        )
+        ax.plot([e.t for e in crushed], [crush] * len(crushed), "v", color=_CRUSH, ms=8,
+                label="crush")  # fmt: skip
     ax.set(
         xlabel="time (s)",
         ylabel="normal gripping force (N)",
         title="Fig 15: gripper force generated versus time",
     )
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
+    _legend_right(ax)
     return fig
 
 
+def _band(result) -> tuple[float, float]:
+    """The docking band a run is judged against, N (the sweep's verdict's)."""
+    from .sweep.table import BAND
+
+    return BAND
+
+
 def _gamma(result):
-    fig, ax = _figure()
+    fig, ax = _figure(8.8, 4.6, legend=2.6)
     for k, tip in enumerate(result.tips):
-        ax.plot(result.t, result.gamma[:, k], color=_colour(k), lw=1.8, label=f"gamma, {tip}")
+        ax.plot(result.t, result.gamma[:, k], **_arm(k), label=f"gamma, {tip}")
     _t0_line(ax, result)
-    _event_marks(ax, result, {"force_control_on"}, {"color": "tab:green", "lw": 0.6, "alpha": 0.6})
+    _mark_events(ax, result, result.gamma)
+    ax.margins(y=0.08)
     ax.set(
         xlabel="time (s)",
         ylabel="gamma (-)",
-        title="Foundation compensation gain gamma of Eq 14 (green: force control on)",
+        title="Foundation compensation gain gamma of Eq 14 (marks: force control per arm)",
     )
-    ax.grid(alpha=0.3)
-    ax.legend()
+    _legend_right(ax)
     return fig
 
 
 def _momentum(result):
-    fig, ax = _figure()
+    fig, (lin, ang) = _figure(7.5, 6.0, rows=2, top=0.65, gap=0.3)
     d = result.momentum - result.momentum[0]
-    ax.plot(result.t, d[:, 0], label="p_x - p_x(0) (kg m/s)")
-    ax.plot(result.t, d[:, 1], label="p_y - p_y(0) (kg m/s)")
-    ax.plot(result.t, d[:, 2], label="L_z - L_z(0) (kg m²/s)")
+    p, p_scale = _scaled(d[:, :2])
+    L, L_scale = _scaled(d[:, 2])
+    lin.plot(result.t, p[:, 0], color="tab:blue", lw=1.5, label="p_x - p_x(0)")
+    lin.plot(result.t, p[:, 1], color="tab:red", ls="--", lw=1.5, label="p_y - p_y(0)")
+    ang.plot(result.t, L, color="0.2", lw=1.5, label="L_z - L_z(0), about the origin")
     drift = result.momentum_drift()
-    ax.set(
-        xlabel="time (s)",
-        ylabel="change of total momentum",
-        title=(
-            f"Momentum of robot + object: drift {drift['linear_rel']:.1e} (linear), "
-            f"{drift['angular_rel']:.1e} (angular) relative"
-        ),
+    fig.suptitle(
+        "Total momentum of robot + object, change since t = 0\n"
+        f"largest drift {drift['linear_rel']:.1e} (linear), {drift['angular_rel']:.1e} "
+        "(angular) of what the object carried",
+        fontsize="medium",
     )
-    ax.ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
-    ax.grid(alpha=0.3)
-    ax.legend()
+    lin.set(ylabel=f"linear ({p_scale}kg m/s)")
+    ang.set(ylabel=f"angular ({L_scale}kg m²/s)", xlabel="time (s)")
+    for ax in (lin, ang):
+        ax.legend(loc="upper left", fontsize="small")
     return fig
 
 
 def _object_path(result):
-    fig, ax = _figure()
-    ax.plot(result.obj[:, 0], result.obj[:, 1], color="tab:green", lw=1.8, label="object centre")
-    ax.plot(result.base[:, 0], result.base[:, 1], color="0.3", lw=1.5, label="base centre of mass")
-    for k, tip in enumerate(result.tips):
-        ax.plot(
-            result.tip[:, k, 0], result.tip[:, k, 1], color=_colour(k), lw=0.8, alpha=0.6,
-            label=tip,
-        )  # fmt: skip
+    fig, ax = _figure(7.5, 5.6, legend=1.9)
+    paths = [
+        (result.obj[:, :2], _ELEMENTS["object"], "-", 1.8, "object centre"),
+        (result.base[:, :2], _ELEMENTS["robot"], "-", 1.5, "base centre of mass"),
+    ]
+    paths += [(result.tip[:, k], _colour(k), _STYLES[k % len(_STYLES)], 1.0, f"tip, {tip}")
+              for k, tip in enumerate(result.tips)]  # fmt: skip
+    for xy, colour, style, width, label in paths:
+        ax.plot(xy[:, 0], xy[:, 1], color=colour, ls=style, lw=width, label=label)
+        ax.plot(*xy[0], "o", color=colour, ms=6, mfc="white", mew=1.5)
+        ax.plot(*xy[-1], "s", color=colour, ms=6)
+    ax.plot([], [], "o", color="k", mfc="white", mew=1.5, label="start (t = 0)")
+    ax.plot([], [], "s", color="k", label=f"end (t = {result.t[-1]:.2f} s)")
     ax.set(xlabel="X (m)", ylabel="Y (m)", title="Object, base and tip paths")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(alpha=0.3)
-    ax.legend()
+    _legend_right(ax)
     return fig
 
 
 def _friction(result):
-    fig, ax = _figure()
-    ratio = result.friction_ratio
+    fig, ax = _figure(legend=1.6)
+    floor = FRICTION_FLOOR * result.F_lim
+    ratio = np.where(result.force >= floor, result.friction_ratio, np.nan)
     for k, tip in enumerate(result.tips):
-        ax.plot(result.t, ratio[:, k], color=_colour(k), lw=1.5, label=f"contact, {tip}")
+        ax.plot(result.t, ratio[:, k], **_arm(k), label=f"contact, {tip}")
     _t0_line(ax, result)
-    ax.set(
-        xlabel="time (s)",
-        ylabel="|F_t| / F (-)",
-        ylim=(0, None),
-        title="Friction ratio a friction grasp would need (pad force over normal force)",
+    ax.set(xlabel="time (s)", ylabel="|F_t| / F (-)", ylim=(0, None))
+    ax.set_title(
+        "Friction ratio a friction grasp would need (pad force over normal force)\n"
+        f"drawn where F ≥ {FRICTION_FLOOR:g} F_lim = {floor:g} N (below it the grip is "
+        "still closing)",
+        fontsize="medium",
     )
-    ax.grid(alpha=0.3)
-    ax.legend()
+    _legend_right(ax)
     return fig
 
 
 def _energy(result):
     """Stored energy per element (stacked), dissipated energy per element, each domain's residual."""
-    fig = Figure(figsize=(8.0, 9.0), layout="constrained")
-    FigureCanvasAgg(fig)
-    stored_ax, dissipated_ax, residual_ax = fig.subplots(3, 1, sharex=True)
+    fig, (stored_ax, dissipated_ax, residual_ax) = _figure(
+        10.0, 9.8, rows=3, legend=3.1, top=0.4, gap=0.75
+    )
     e, t, tips = result.energy, result.t, result.tips
-    stored = [("T_robot", "robot kinetic"), ("T_object", "object kinetic")]
+    stored = [("T_robot", "robot", "robot kinetic", 0), ("T_object", "object", "object kinetic", 0)]
     dissipated = []
-    for tip in tips:
+    for k, tip in enumerate(tips):
         stored += [
-            (f"V_contact_{tip}", f"contact, {tip}"),
-            (f"V_controller_{tip}", f"controller M_c, K_c, {tip}"),
-            (f"T_foundation_{tip}", f"foundation kinetic, {tip}"),
-            (f"V_foundation_{tip}", f"foundation spring, {tip}"),
+            (f"V_contact_{tip}", "contact", f"contact, {tip}", k),
+            (f"V_controller_{tip}", "controller", f"controller M_c, K_c, {tip}", k),
+            (f"T_foundation_{tip}", "foundation mass", f"foundation kinetic, {tip}", k),
+            (f"V_foundation_{tip}", "foundation spring", f"foundation spring, {tip}", k),
         ]
         dissipated += [
-            (f"D_contact_{tip}", f"contact, {tip}"),
-            (f"D_controller_{tip}", f"controller R_c, {tip}"),
-            (f"D_foundation_{tip}", f"foundation R_f, {tip}"),
+            (f"D_contact_{tip}", "contact", f"contact, {tip}", k),
+            (f"D_controller_{tip}", "controller", f"controller R_c, {tip}", k),
+            (f"D_foundation_{tip}", "foundation spring", f"foundation R_f, {tip}", k),
         ]
-    stored_ax.stackplot(t, *(e[k] for k, _ in stored), labels=[label for _, label in stored])
+    layers = stored_ax.stackplot(
+        t, *(e[name] for name, *_ in stored), labels=[label for _, _, label, _ in stored],
+        colors=[_ELEMENTS[element] for _, element, _, _ in stored], alpha=0.85,
+    )  # fmt: skip
+    for layer, (name, _, _, k) in zip(layers, stored, strict=True):
+        if k % 2 and name not in ("T_robot", "T_object"):
+            layer.set_hatch("///")  # the second arm's layers hatched
+            layer.set_edgecolor("white")
     stored_ax.set(ylabel="stored energy (J)", title="Energy stored by each element (stacked)")
-    stored_ax.legend(fontsize="x-small", ncol=2, loc="upper left")
-    for k, label in dissipated:
-        dissipated_ax.plot(t, e[k], lw=1.4, label=label)
+    _legend_right(stored_ax, ncols=1)
+    for name, element, label, k in dissipated:
+        dissipated_ax.plot(t, e[name], **_in_colour(k, _ELEMENTS[element]), label=label)
     dissipated_ax.set(
         ylabel="dissipated since t = 0 (J)", title="Energy dissipated by each element"
     )
-    dissipated_ax.legend(fontsize="x-small", ncol=2)
-    for domain in ("physical", "controller"):
-        residual_ax.plot(t, e[f"residual_{domain}"], lw=1.2, label=f"{domain} domain")
+    _legend_right(dissipated_ax)
+    residuals, scale = _scaled(np.array([e["residual_physical"], e["residual_controller"]]))
+    residual_ax.plot(t, residuals[0], color="k", lw=1.3, label="physical domain")
+    residual_ax.plot(t, residuals[1], color="0.5", ls="--", lw=1.3, label="controller domain")
     rel = result.energy_residual()
     residual_ax.set(
         xlabel="time (s)",
-        ylabel="residual (J)",
+        ylabel=f"residual ({scale}J)",
         title=(
             "Books' residual, stored - stored(0) - work + dissipated\n("
             + ", ".join(f"{d} {v:.1e}" for d, v in rel.items())
             + " of the largest energy exchanged)"
         ),
     )
-    residual_ax.ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
-    residual_ax.legend(fontsize="small")
+    _legend_right(residual_ax)
     for ax in (stored_ax, dissipated_ax, residual_ax):
         _t0_line(ax, result)
-        ax.grid(alpha=0.3)
+        ax.title.set_fontsize("medium")
     return fig
 
 
 def _power(result):
-    """The power through each arm's main ports, with force control's start marked."""
-    fig = Figure(figsize=(8.0, 5.5), layout="constrained")
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    styles = {
-        "P_actuator": ("-", "actuators into the robot"),
-        "P_contact": (":", "into the contact"),
-        "P_drive": ("--", "drive into the foundation"),
-        "P_feedback": ("-.", "foundation's feedback"),
+    """The power through each arm's main ports, with force control's events marked per arm."""
+    fig, ax = _figure(10.0, 5.6, legend=3.1)
+    ports = {
+        "P_actuator": ("robot", "actuators into the robot"),
+        "P_contact": ("contact", "into the contact"),
+        "P_drive": ("drive", "drive into the foundation"),
+        "P_feedback": ("feedback", "foundation's feedback"),
     }
     for k, tip in enumerate(result.tips):
-        for name, (style, label) in styles.items():
-            ax.plot(
-                result.t, result.power[f"{name}_{tip}"], style, color=_colour(k), lw=1.3,
-                label=f"{label}, {tip}",
-            )  # fmt: skip
+        for name, (element, label) in ports.items():
+            ax.plot(result.t, result.power[f"{name}_{tip}"], **_in_colour(k, _ELEMENTS[element]),
+                    label=f"{label}, {tip}")  # fmt: skip
     _t0_line(ax, result)
-    _event_marks(ax, result, {"force_control_on"}, {"color": "tab:green", "lw": 0.6, "alpha": 0.6})
+    for k, tip in enumerate(result.tips):  # force control's events in a row per arm, on top
+        for kind, (marker, filled, what) in _EVENTS.items():
+            ts = [e.t for e in result.events if e.kind == kind and e.arm == tip]
+            if ts:
+                ax.plot(ts, [0.96 - 0.05 * k] * len(ts), marker, color=_colour(k), ms=8,
+                        mew=1.5, mfc=_colour(k) if filled else "white", ls="none",
+                        transform=ax.get_xaxis_transform(), label=f"{what}, {tip}")  # fmt: skip
     ax.set(
         xlabel="time (s)",
         ylabel="power (W)",
-        title="Power through the ports (green: force control on, F at F_lim)",
+        title="Power through the ports (marks: force control on and off, per arm)",
     )
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize="x-small", ncol=2)
+    _legend_right(ax)
     return fig
 
 
@@ -319,12 +458,71 @@ def figures(result) -> dict[str, Callable]:
     return dict(sorted(makers.items())) | FIGURES
 
 
-def plot_all(result, directory: str | Path) -> list[Path]:
-    """Write every figure of :func:`figures` for ``result`` into ``directory``; return the paths."""
+#: What a worker process of :func:`plot_all` draws from: ``(result, directory)``, set in
+#: the parent before the workers fork (so the run is never pickled).
+_JOB: tuple | None = None
+
+
+def _draw(name: str) -> Path:
+    result, directory = _JOB
+    return _save(figures(result)[name](result), directory / name)
+
+
+def _workers(n_figures: int) -> int:
+    """Worker processes for ``n_figures``: one per core this process may use, 1 without fork."""
+    import multiprocessing
+
+    if "fork" not in multiprocessing.get_all_start_methods() or sys.platform != "linux":
+        return 1
+    return max(1, min(len(os.sched_getaffinity(0)), n_figures))
+
+
+#: Figures that take longest, drawn first so that the workers finish together.
+_SLOW_FIRST = ("energy.png", "power.png", "fig15_gripper_force.png")
+
+
+def plot_all(
+    result, directory: str | Path, *, progress: Callable[[str], object] | None = None
+) -> list[Path]:
+    """Write every figure of :func:`figures` for ``result`` into ``directory``; return the paths.
+
+    Each PNG is drawn once (fixed margins, Agg, :data:`DPI`) and written atomically. With
+    two or more cores (and ``fork``, on Linux) the figures are drawn by that many worker
+    processes, otherwise one after the other; ``progress(name)`` is called in this process
+    after each figure is written. The paths come in :func:`figures`'s order either way.
+    """
+    global _JOB
     directory = Path(directory)
     if result.t.size < 2:
         return []
-    return [_save(make(result), directory / name) for name, make in figures(result).items()]
+    names = list(figures(result))
+    done: dict[str, Path] = {}
+    workers = _workers(len(names))
+    if workers > 1:
+        import concurrent.futures
+        import multiprocessing
+
+        order = [n for n in _SLOW_FIRST if n in names] + [n for n in names if n not in _SLOW_FIRST]
+        _JOB = (result, directory)
+        try:
+            with concurrent.futures.ProcessPoolExecutor(
+                workers, mp_context=multiprocessing.get_context("fork")
+            ) as pool:
+                futures = {pool.submit(_draw, name): name for name in order}
+                for future in concurrent.futures.as_completed(futures):
+                    done[futures[future]] = future.result()
+                    if progress is not None:
+                        progress(futures[future])
+        except (OSError, concurrent.futures.process.BrokenProcessPool):
+            pass  # no processes to be had: what is missing is drawn here
+        finally:
+            _JOB = None
+    for name in names:
+        if name not in done:
+            done[name] = _save(figures(result)[name](result), directory / name)
+            if progress is not None:
+                progress(name)
+    return [done[name] for name in names]
 
 
 # --------------------------------------------------------------------------- sweeps
@@ -466,10 +664,16 @@ def plot_force_band(result, key: str):
 
 
 #: What each cell of a sweep's force map says, and its colour: the run finished in the
-#: band; finished out of it; went above the crush limit; failed or was not run.
+#: band; some arm never reached F_lim; a docking force went above the band, below it, or
+#: both; otherwise out of the band (F_lim reached only after t0, a lost grasp: ``why_not``
+#: in ``sweep.csv`` says); went above the crush limit; failed or was not run.
 _MAP_VERDICTS = {
     "in band": "#7fc97f",
-    "out of band": "#fdc086",
+    "never reached F_lim": "#beaed4",
+    "above the band": "#fdc086",
+    "below the band": "#80b1d3",
+    "above and below the band": "#ffff99",
+    "out of band, other": "#f0f0f0",
     "crushed": "#e7298a",
     "failed": "0.55",
 }
@@ -496,13 +700,34 @@ def _map_axis(values: list) -> tuple[list, np.ndarray, str]:
     return order, (np.exp(edges) if log else edges), ("log" if log else "linear")
 
 
-def _verdict(row: dict) -> str:
-    """A sweep row's cell in the force map (:data:`_MAP_VERDICTS`)."""
+def _verdict(row: dict, labels, band: tuple[float, float]) -> str:
+    """A sweep row's cell in the force map (:data:`_MAP_VERDICTS`); ``labels`` its arms."""
     if row.get("crushed"):
         return "crushed"
     if row["status"] != "ok":
         return "failed"
-    return "in band" if row["in_band"] else "out of band"
+    if row["in_band"]:
+        return "in band"
+    if any(row.get(f"first_time_at_F_lim_{arm}") is None for arm in labels):
+        return "never reached F_lim"
+    lo, hi = band
+    lows = [row.get(f"dock_F_min_{arm}") for arm in labels]
+    highs = [row.get(f"dock_F_max_{arm}") for arm in labels]
+    above = any(f is not None and f > hi for f in highs)
+    below = any(f is not None and f < lo for f in lows)
+    if above or below:
+        return {(True, False): "above the band", (False, True): "below the band"}.get(
+            (above, below), "above and below the band"
+        )
+    return "out of band, other"
+
+
+def _tick_text(v: float) -> str:
+    """A tick label: ``1e5`` or ``2.5e-4`` for large and small numbers, ``%g`` otherwise."""
+    if v != 0 and not 1e-3 <= abs(v) < 1e4:
+        mantissa, exponent = f"{v:.3e}".split("e")
+        return f"{float(mantissa):g}e{int(exponent)}"
+    return f"{v:g}"
 
 
 def plot_force_map(result, row_key: str, col_key: str):
@@ -534,7 +759,7 @@ def plot_force_map(result, row_key: str, col_key: str):
     seen = set()
     for r in result.rows:
         i, j = row_at[value_text(r[row_key])], col_at[value_text(r[col_key])]
-        verdict = _verdict(r)
+        verdict = _verdict(r, result.labels, result.band)
         seen.add(verdict)
         x0, x1, y0, y1 = col_edges[j], col_edges[j + 1], row_edges[i], row_edges[i + 1]
         ax.fill([x0, x1, x1, x0], [y0, y0, y1, y1], color=_MAP_VERDICTS[verdict], ec="white",
@@ -559,7 +784,7 @@ def plot_force_map(result, row_key: str, col_key: str):
         if scale == "categories":
             set_ticks(range(len(values)), [value_text(v) for v in values])
         else:
-            set_ticks(values, [f"{v:g}" for v in values])
+            set_ticks(values, [_tick_text(v) for v in values])
         set_ticks([], minor=True)
     counts = result.counts()
     lo, hi = result.band
@@ -570,6 +795,6 @@ def plot_force_map(result, row_key: str, col_key: str):
         fontsize=10,
     )
     handles = [Patch(color=c, label=v) for v, c in _MAP_VERDICTS.items() if v in seen]
-    ax.legend(handles=handles, fontsize="small", loc="upper center", ncols=len(handles),
+    ax.legend(handles=handles, fontsize="small", loc="upper center", ncols=min(len(handles), 3),
               bbox_to_anchor=(0.5, -0.12), frameon=False)  # fmt: skip
     return fig
