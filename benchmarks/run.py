@@ -24,7 +24,11 @@ cancel out:
    2-link right-hand side (``ratio_to_2_links``);
 4. ``sweep``: 16 paper runs over the object's mass, on one worker process
    against two;
-5. with ``--profile FILE``: paper runs under pyinstrument, its call tree
+5. ``end_to_end``: a fresh process running ``ffdock dock`` with every output (data,
+   figures, replay; into a temporary ``--out``) against a fresh process that only
+   imports pinocchio, scipy.integrate, matplotlib.pyplot and meshcat (the floor of any
+   such job), the two interleaved, as ``ratio_to_import``;
+6. with ``--profile FILE``: paper runs under pyinstrument, its call tree
    written to FILE and the shares of the right-hand side, the rest of the
    solver and the post-processing in ``profile`` (a sampling profiler slows
    Python more than C, so the shares are a guide, the ratios above the measure).
@@ -39,6 +43,7 @@ import math
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -296,10 +301,51 @@ def bench_sweep(n_runs: int, repeats: int) -> dict:
     }
 
 
+# --------------------------------------------------------------------------- 5. end to end
+
+#: What a fresh process imports before it can run, draw and replay a docking run.
+FLOOR_IMPORTS = "import pinocchio, scipy.integrate, matplotlib.pyplot, meshcat"
+
+
+def _wall(argv: list[str], env: dict) -> float:
+    """Wall time of a fresh process running ``argv``, s (it must succeed)."""
+    t0 = time.perf_counter()
+    proc = subprocess.run(argv, env=env, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"{argv[1:4]} exited {proc.returncode}: {proc.stderr.strip()[-500:]}")
+    return wall
+
+
+def bench_end_to_end(repeats: int) -> dict:
+    """``ffdock dock`` with every output in a fresh process, against the imports' floor."""
+    src = str(Path(ffdock.__file__).resolve().parents[1])
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (src, os.environ.get("PYTHONPATH")) if p)
+    floor = [sys.executable, "-c", FLOOR_IMPORTS]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "paper"
+        dock = [sys.executable, "-m", "ffdock", "dock", "--quiet", "--out", str(out)]
+        _wall(floor, env)  # warm-up: the files in the page cache
+        _wall(dock, env)
+        outputs = sorted(p.name for p in out.iterdir())
+        imports, docks = [], []
+        for _ in range(repeats):
+            imports.append(_wall(floor, env))
+            docks.append(_wall(dock, env))
+    return {
+        "ratio_to_import": summary(d / i for d, i in zip(docks, imports, strict=True)),
+        "dock_s": summary(docks),
+        "import_s": summary(imports),
+        "outputs": outputs,
+        "repeats": repeats,
+    }
+
+
 # --------------------------------------------------------------------------- main
 
 
-# --------------------------------------------------------------------------- 5. profile
+# --------------------------------------------------------------------------- 6. profile
 
 
 #: pyinstrument's sampling interval, s: about 300 samples per profiled paper run.
@@ -395,10 +441,17 @@ def main(argv=None) -> dict:
         f" 2: {r['wall_2_processes_s']['median']:.2f} s]",
         flush=True,
     )
+    r = results["end_to_end"] = bench_end_to_end(repeats=1 if q else 5)
+    print(
+        f"5. ffdock dock, every output ({len(r['outputs'])} files), in a fresh process: "
+        f"{_fmt(r['ratio_to_import'], ' x', 2)} the imports alone   [dock "
+        f"{r['dock_s']['median']:.2f} s, imports {r['import_s']['median']:.2f} s]",
+        flush=True,
+    )
     if args.profile is not None:
         r = results["profile"] = profile_run(args.profile, runs=2 if q else 10)
         shares = ", ".join(f"{k} {100 * v:.0f}%" for k, v in r["share"].items())
-        print(f"5. profile of {r['runs']} paper runs: {shares}   [{args.profile}]", flush=True)
+        print(f"6. profile of {r['runs']} paper runs: {shares}   [{args.profile}]", flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=2) + "\n")
     print(f"wrote {args.out}")

@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from expected import PAPER_FIGURES
+
 RUN = Path(__file__).resolve().parents[1] / "benchmarks" / "run.py"
 
 
@@ -29,10 +31,12 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
         timeout=600,
     )
     assert proc.returncode == 0, proc.stderr
-    for line in ("1. rhs:", "2. paper run:", "3. rhs for n links", "4. sweep of", "5. profile"):
+    lines = ("1. rhs:", "2. paper run:", "3. rhs for n links", "4. sweep of", "5. ffdock dock",
+             "6. profile")  # fmt: skip
+    for line in lines:
         assert line in proc.stdout, proc.stdout
     results = json.loads(out.read_text())
-    assert set(results) == {"meta", "rhs", "run", "scaling", "sweep", "profile"}
+    assert set(results) == {"meta", "rhs", "run", "scaling", "sweep", "end_to_end", "profile"}
     assert results["meta"]["quick"] is True
 
     rhs = results["rhs"]
@@ -60,6 +64,13 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
     assert sweep["runs"] == len(sweep["masses"]) >= 2
     for key in ("speedup_2_vs_1", "wall_1_process_s", "wall_2_processes_s"):
         assert _is_summary(sweep[key]), (key, sweep[key])
+
+    # The end-to-end job wrote every output: data, each figure ffdock draws, the replay.
+    e2e = results["end_to_end"]
+    for key in ("ratio_to_import", "dock_s", "import_s"):
+        assert _is_summary(e2e[key]), (key, e2e[key])
+    assert set(e2e["outputs"]) == {"trajectory.csv", "energy.csv", "trajectory.npz",
+                                   "summary.json", "replay.html", *PAPER_FIGURES}  # fmt: skip
 
     # The profile found the frames it sums: the shares are named and the call tree holds
     # the functions they are taken from (their sizes are timings, for benchmarks/ only).

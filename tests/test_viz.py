@@ -547,3 +547,51 @@ def test_dock_viz_serves_on_loopback_until_ctrl_c(tmp_path):
         # socket, not the port).
         still = served & {inode for _, inode in _listening_sockets(port)}
         assert not still, "the server outlived ffdock"
+
+
+class _Tee:
+    """A meshcat window that sends every command to each of ``windows``."""
+
+    def __init__(self, *windows):
+        self.windows = windows
+
+    def send(self, command):
+        for window in self.windows:
+            window.send(command)
+
+
+def test_in_process_page_is_the_one_meshcats_server_writes(robot):
+    """write_html's page comes from meshcat's own server code run in this process: the same
+    commands sent to it and to meshcat's server (a LoopbackServer) give the same page, byte
+    for byte."""
+    import meshcat
+
+    from ffdock.viz.replay import InProcessWindow
+
+    run = standin_run(robot, duration=0.5, samples=51)
+    here = InProcessWindow()
+    with live.LoopbackServer() as server:
+        served = server.visualizer()
+        live.show(meshcat.Visualizer(window=_Tee(here, served.window)), Scene(run, robot=robot))
+        page = served.static_html()
+    assert here.get_scene() == page
+    assert len([c for c in replay_browser.page_commands(page) if c["type"] == "set_animation"]) == 1
+
+
+def test_scene_keyframes_place_the_visuals_by_forward_kinematics(robot):
+    """Each frame's robot poses (kept once per frame) are Pinocchio's geometry placements
+    at that frame's configuration, computed afresh here."""
+    import meshcat
+
+    from ffdock.viz.replay import InProcessWindow
+
+    run = standin_run(robot, duration=1.0, samples=101)
+    scene = Scene(run, robot=robot, fps=10)
+    scene.draw(meshcat.Visualizer(window=InProcessWindow()))  # names the nodes
+    model, visuals = robot.model, scene.viz.visual_model
+    data, vdata = model.createData(), pin.GeometryData(visuals)
+    for k in (len(scene.frames.t) - 1, 0, 4):  # out of order: nothing depends on the last call
+        pin.updateGeometryPlacements(model, data, visuals, vdata, scene.frames.q[k])
+        poses = scene.poses(k)[: len(visuals.geometryObjects)]
+        for (_, T, _), oMg in zip(poses, vdata.oMg, strict=True):
+            np.testing.assert_array_equal(T, oMg.homogeneous)

@@ -609,11 +609,11 @@ def plot_force_band(result, key: str):
             return position[value_text(v)] + 0.08 * spread[k]
 
     lo, hi = result.band
-    ax.axhspan(lo, hi, color="tab:green", alpha=0.12, label=f"band [{lo:g}, {hi:g}] N")
+    ax.axhspan(lo, hi, **_BAND, label=f"band [{lo:g}, {hi:g}] N")
     f_lims = {r["F_lim"] for r in result.rows if r["F_lim"] is not None}
     if len(f_lims) == 1:
         (f_lim,) = f_lims
-        ax.axhline(f_lim, color="k", ls="--", lw=1, label=f"F_lim = {f_lim:g} N")
+        ax.axhline(f_lim, **_F_LIM, label=f"F_lim = {f_lim:g} N")
     for k, arm in enumerate(result.labels):
         rows = [r for r in result.rows if r[f"dock_F_min_{arm}"] is not None]
         xs = [place(r[key], k) for r in rows]
@@ -673,7 +673,7 @@ _MAP_VERDICTS = {
     "above the band": "#fdc086",
     "below the band": "#80b1d3",
     "above and below the band": "#ffff99",
-    "out of band, other": "#f0f0f0",
+    "out of band, other": "#dddddd",
     "crushed": "#e7298a",
     "failed": "0.55",
 }

@@ -2,22 +2,24 @@
 
 The page is meshcat's own static page (``Visualizer.static_html()``: meshcat's JavaScript
 inlined, the scene as embedded commands) with the animation set to play on load. meshcat
-builds that page in its server from the scene it holds, so :func:`write_html` draws the run
-on a :class:`~ffdock.viz.live.LoopbackServer` for the moment it takes (127.0.0.1 only; the
-file is the only output).
+builds that page in its server from the scene it holds; :func:`write_html` runs that
+server's own command handler in this process (:class:`InProcessWindow`), so no server
+starts, no socket opens and the file is the only output.
 """
 
 from __future__ import annotations
 
+import functools
 import html.parser
 import os
+import warnings
 from pathlib import Path
 from typing import Any
 
 from ..dynamics import Robot
 from ..errors import RenderError
 from ..io import atomic_write_bytes
-from .live import LoopbackServer, show
+from .live import show
 from .scene import Scene
 
 #: Largest replay :func:`write_html` writes, bytes.
@@ -60,6 +62,51 @@ class _Discard:
 
     def send(self, command) -> None:
         pass
+
+
+class InProcessWindow:
+    """A meshcat window whose server runs in this process, without sockets.
+
+    Each command goes, encoded as meshcat's ``ViewerWindow.send`` encodes it, to meshcat's
+    own server handler (``ZMQWebSocketBridge.handle_zmq``), which keeps the scene tree here
+    as the server keeps it and answers through :attr:`zmq_socket`; :meth:`get_scene` asks
+    it for the static page, as ``Visualizer.static_html()`` asks a server. No browser
+    connects, so nothing is forwarded to one.
+    """
+
+    def __init__(self) -> None:
+        from meshcat.servers.tree import SceneTree
+
+        with warnings.catch_warnings():  # meshcat imports pyzmq's deprecated ioloop module
+            warnings.simplefilter("ignore", DeprecationWarning)
+            from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+        self.tree = SceneTree()
+        self.zmq_socket = _Replies()
+        self._handle = functools.partial(ZMQWebSocketBridge.handle_zmq, self)
+
+    def forward_to_websockets(self, frames) -> None:
+        pass  # the server's copy to connected browsers: none here
+
+    def send(self, command) -> None:
+        import umsgpack  # meshcat's encoding
+
+        data = command.lower()
+        self._handle([data["type"].encode(), data["path"].encode(), umsgpack.packb(data)])
+        if self.zmq_socket.pop() != b"ok":
+            raise RenderError(f"meshcat refused the command {data['type']} {data['path']}")
+
+    def get_scene(self) -> str:
+        """The static page of the scene sent so far (``Visualizer.static_html()``)."""
+        self._handle([b"get_scene"])
+        return self.zmq_socket.pop().decode("utf-8")
+
+
+class _Replies(list):
+    """The answers of meshcat's handler, in place of its ZMQ socket."""
+
+    def send(self, data: bytes) -> None:
+        self.append(data)
 
 
 def _external_refs(text: str) -> list[str]:
@@ -127,17 +174,18 @@ def write_html(
     InputError
         meshcat is not installed, a parameter is out of range, or ``result`` is malformed.
     RenderError
-        meshcat's server failed, or the page would reference a network resource or exceed
+        meshcat refused a command, or the page would reference a network resource or exceed
         :data:`MAX_HTML_BYTES` (20 MB).
     """
     path = Path(path)
     scene = Scene(
         result, robot=robot, fps=fps, object_height=object_height, marker_radius=marker_radius
     )
-    with LoopbackServer() as server:
-        vis = server.visualizer()
-        show(vis, scene, loop=loop)
-        page = vis.static_html()
+    import meshcat  # Scene has checked that it is installed
+
+    vis = meshcat.Visualizer(window=InProcessWindow())
+    show(vis, scene, loop=loop)
+    page = vis.static_html()
     refs = _external_refs(page)
     if refs:
         raise RenderError(f"replay would load from the network: {refs[:3]}")
@@ -151,4 +199,4 @@ def write_html(
     return path
 
 
-__all__ = ["MAX_HTML_BYTES", "record_animation", "write_html"]
+__all__ = ["MAX_HTML_BYTES", "InProcessWindow", "record_animation", "write_html"]

@@ -330,6 +330,7 @@ class Scene:
         visual_model = pin.buildGeomFromUrdf(robot.model, robot.source, pin.GeometryType.VISUAL)
         #: Pinocchio's visualizer of the robot; its viewer is set by :meth:`draw`.
         self.viz = MeshcatVisualizer(robot.model, None, visual_model)
+        self._placed: list[list[np.ndarray]] | None = None  # by _placements
 
     # ---- drawing (once)
 
@@ -373,12 +374,19 @@ class Scene:
         for path, T, scale in self.poses(0)[len(viz.visual_model.geometryObjects) :]:
             vis[path].set_transform(T if scale is None else T @ np.diag([*scale, 1.0]))
 
-    def _placements(self, q: np.ndarray) -> list[np.ndarray]:
-        """World poses (4x4) of the robot's visual geometries at configuration ``q``."""
-        viz = self.viz
-        pin.forwardKinematics(viz.model, viz.data, q)
-        pin.updateGeometryPlacements(viz.model, viz.data, viz.visual_model, viz.visual_data)
-        return [oMg.homogeneous for oMg in viz.visual_data.oMg]
+    def _placements(self, k: int) -> list[np.ndarray]:
+        """World poses (4x4) of the robot's visual geometries in frame ``k``.
+
+        One forward kinematics per frame, kept for the bounds and the keyframes.
+        """
+        if self._placed is None:
+            viz = self.viz
+            self._placed = []
+            for q in self.frames.q:
+                pin.forwardKinematics(viz.model, viz.data, q)
+                pin.updateGeometryPlacements(viz.model, viz.data, viz.visual_model, viz.visual_data)
+                self._placed.append([oMg.homogeneous for oMg in viz.visual_data.oMg])
+        return self._placed[k]
 
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Corners ``(lo, hi)`` (2,) m of a world-frame box holding everything drawn."""
@@ -387,8 +395,8 @@ class Scene:
         for (x, y, phi), ((x0, y0), (x1, y1)) in zip(f.obj, f.box, strict=True):
             corners = np.array([[x0, y0], [x0, y1], [x1, y0], [x1, y1]])
             pts.append(corners @ _homogeneous(x, y, phi)[0:2, 0:2].T + [x, y])
-        for q in f.q:
-            pts.append(np.array([T[0:2, 3] for T in self._placements(q)]))
+        for k in range(len(f.q)):
+            pts.append(np.array([T[0:2, 3] for T in self._placements(k)]))
         pts = np.concatenate(pts)
         margin = 0.2  # m: half a link's length, plus the base's radius
         return pts.min(axis=0) - margin, pts.max(axis=0) + margin
@@ -447,7 +455,7 @@ class Scene:
         """
         f, viz = self.frames, self.viz
         out = []
-        for go, T in zip(viz.visual_model.geometryObjects, self._placements(f.q[k]), strict=True):
+        for go, T in zip(viz.visual_model.geometryObjects, self._placements(k), strict=True):
             scale = None if np.all(go.meshScale == 1.0) else [float(s) for s in go.meshScale]
             out.append((viz.getViewerNodeName(go, pin.GeometryType.VISUAL), T, scale))
         # The box is drawn at rest, centred on its node: move the node to the box's centre
