@@ -5,9 +5,17 @@ arm: its tip path and its tip's x and y against time, numbered as the paper's
 Figs 8-13 where the scenario says which of the paper's figures each arm
 reproduces (``[robot] figures``); then the base rotation (Fig 14), the gripping
 forces (Fig 15) and the figures the paper does not show. Titles carry the
-paper's figure number where the figure reproduces one; axes carry units. Uses
-matplotlib's object API on its own figures (no pyplot state), with the Agg
-canvas, so it runs headless.
+paper's figure number where the figure reproduces one; axes carry units.
+
+One style runs through them: an arm keeps its colour and line style in every
+figure (arms whose curves coincide stay apart), an element of the energy books
+its colour in every panel; a figure with a gripping force shows the docking band
+and ``F_lim``; the events that matter (``F_lim`` first reached, force control on
+and off per arm, contact and grasp lost, crush) are marked and named in the
+legend; paths are drawn at equal scales, with their start and end.
+
+Uses matplotlib's object API on its own figures (no pyplot state), with the Agg
+canvas, so it runs headless; each figure is drawn once, at fixed margins.
 """
 
 from __future__ import annotations
@@ -472,7 +480,11 @@ def _workers(n_figures: int) -> int:
     """Worker processes for ``n_figures``: one per core this process may use, 1 without fork."""
     import multiprocessing
 
-    if "fork" not in multiprocessing.get_all_start_methods() or sys.platform != "linux":
+    if (
+        sys.platform != "linux"
+        or "fork" not in multiprocessing.get_all_start_methods()
+        or multiprocessing.current_process().daemon  # a daemon may not start processes
+    ):
         return 1
     return max(1, min(len(os.sched_getaffinity(0)), n_figures))
 
