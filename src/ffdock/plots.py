@@ -20,6 +20,7 @@ canvas, so it runs headless; each figure is drawn once, at fixed margins.
 
 from __future__ import annotations
 
+import functools
 import io
 import math
 import os
@@ -70,6 +71,25 @@ _EVENTS = {
 #: grippers close on the object both forces are small and their ratio (3 at first touch on
 #: the paper run) says nothing about what holding the object needs.
 FRICTION_FLOOR = 0.1
+
+
+#: matplotlib settings every figure is made under: titles at a fixed height over their axes
+#: (matplotlib would otherwise measure the axes' decorations to place each title, on every
+#: draw), which the fixed margins leave room for.
+_RC = {"axes.titley": 1.0}
+
+
+def _styled(make: Callable) -> Callable:
+    """``make`` (a figure maker) run under :data:`_RC`."""
+
+    @functools.wraps(make)
+    def styled(*args, **kwargs):
+        import matplotlib
+
+        with matplotlib.rc_context(_RC):
+            return make(*args, **kwargs)
+
+    return styled
 
 
 def _colour(k: int) -> str:
@@ -146,6 +166,7 @@ def _start_end(ax, xy: np.ndarray, colour: str, label: str | None = None) -> Non
     ax.plot(*xy[-1], "s", color=colour, ms=7, label=f"end{label and ', ' + label or ''}")
 
 
+@_styled
 def _tip_path(result, k: int, fig_no: int | None):
     fig, ax = _figure(8.5, 4.8, legend=1.6)
     ax.plot(result.tip_ref[:, k, 0], result.tip_ref[:, k, 1], "k--", lw=1.2, label="reference")
@@ -159,9 +180,10 @@ def _tip_path(result, k: int, fig_no: int | None):
     return fig
 
 
+@_styled
 def _tip_coordinate(result, k: int, axis: int, fig_no: int | None):
     name = "XY"[axis]
-    fig, ax = _figure()
+    fig, ax = _figure(legend=1.7)
     ax.plot(result.t, result.tip_ref[:, k, axis], "k--", lw=1.2, label="reference")
     ax.plot(result.t, result.tip[:, k, axis], color=_colour(k), lw=1.8, label="actual")
     _t0_line(ax, result)
@@ -170,7 +192,7 @@ def _tip_coordinate(result, k: int, axis: int, fig_no: int | None):
         ylabel=f"{name} tip (m)",
         title=_title(fig_no, f"tip {name} displacement of {result.tips[k]} versus time"),
     )
-    ax.legend(fontsize="small")
+    _legend_right(ax)
     return fig
 
 
@@ -181,6 +203,7 @@ def _base_rotation_peak(result) -> tuple[float, float]:
     return float(result.t[i]), float(turn[i])
 
 
+@_styled
 def _base_rotation(result):
     fig, ax = _figure(legend=2.3)
     phi = np.degrees(result.base[:, 2])
@@ -220,6 +243,7 @@ def _mark_events(ax, result, values: np.ndarray, kinds=_EVENTS, after=None) -> N
                         ls="none", label=f"{what}, {tip}", zorder=5)  # fmt: skip
 
 
+@_styled
 def _forces(result):
     fig, ax = _figure(8.8, 4.8, legend=2.9)
     crush = result.scenario.contact.crush_limit
@@ -268,6 +292,7 @@ def _band(result) -> tuple[float, float]:
     return BAND
 
 
+@_styled
 def _gamma(result):
     fig, ax = _figure(8.8, 4.6, legend=2.6)
     for k, tip in enumerate(result.tips):
@@ -278,12 +303,16 @@ def _gamma(result):
     ax.set(
         xlabel="time (s)",
         ylabel="gamma (-)",
-        title="Foundation compensation gain gamma of Eq 14 (marks: force control per arm)",
+    )
+    ax.set_title(
+        "Foundation compensation gain gamma of Eq 14 (marks: force control per arm)",
+        fontsize="medium",
     )
     _legend_right(ax)
     return fig
 
 
+@_styled
 def _momentum(result):
     fig, (lin, ang) = _figure(7.5, 6.0, rows=2, top=0.65, gap=0.3)
     d = result.momentum - result.momentum[0]
@@ -306,6 +335,7 @@ def _momentum(result):
     return fig
 
 
+@_styled
 def _object_path(result):
     fig, ax = _figure(7.5, 5.6, legend=1.9)
     paths = [
@@ -326,6 +356,7 @@ def _object_path(result):
     return fig
 
 
+@_styled
 def _friction(result):
     fig, ax = _figure(legend=1.6)
     floor = FRICTION_FLOOR * result.F_lim
@@ -344,6 +375,7 @@ def _friction(result):
     return fig
 
 
+@_styled
 def _energy(result):
     """Stored energy per element (stacked), dissipated energy per element, each domain's residual."""
     fig, (stored_ax, dissipated_ax, residual_ax) = _figure(
@@ -400,6 +432,7 @@ def _energy(result):
     return fig
 
 
+@_styled
 def _power(result):
     """The power through each arm's main ports, with force control's events marked per arm."""
     fig, ax = _figure(10.0, 5.6, legend=3.1)
@@ -584,6 +617,7 @@ def _key_label(key: str) -> str:
     return f"{key} ({unit})" if unit else key
 
 
+@_styled
 def plot_force_band(result, key: str):
     """The docking force band (min..max per arm) of every run of a sweep against ``key``'s values.
 
@@ -742,6 +776,7 @@ def _tick_text(v: float) -> str:
     return f"{v:g}"
 
 
+@_styled
 def plot_force_map(result, row_key: str, col_key: str):
     """A sweep over two keys as a map: a cell per run, coloured by its docking-band verdict.
 
