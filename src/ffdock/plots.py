@@ -447,6 +447,8 @@ def _power(result):
             ax.plot(result.t, result.power[f"{name}_{tip}"], **_in_colour(k, _ELEMENTS[element]),
                     label=f"{label}, {tip}")  # fmt: skip
     _t0_line(ax, result)
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, hi + 0.06 * (len(result.tips) + 1) * (hi - lo))  # room for the marks
     for k, tip in enumerate(result.tips):  # force control's events in a row per arm, on top
         for kind, (marker, filled, what) in _EVENTS.items():
             ts = [e.t for e in result.events if e.kind == kind and e.arm == tip]
