@@ -159,11 +159,10 @@ def _title(fig_no: int | None, text: str) -> str:
     return f"Fig {fig_no}: {text}" if fig_no else text[0].upper() + text[1:]
 
 
-def _start_end(ax, xy: np.ndarray, colour: str, label: str | None = None) -> None:
-    """Start (circle) and end (square) markers of a path ``xy`` (N, 2)."""
-    ax.plot(*xy[0], "o", color=colour, ms=7, mfc="white", mew=2,
-            label=f"start{label and ', ' + label or ''}")  # fmt: skip
-    ax.plot(*xy[-1], "s", color=colour, ms=7, label=f"end{label and ', ' + label or ''}")
+def _start_end(ax, xy: np.ndarray, colour: str) -> None:
+    """Start (open circle) and end (square) markers of a path ``xy`` (N, 2)."""
+    ax.plot(*xy[0], "o", color=colour, ms=7, mfc="white", mew=2, label="start")
+    ax.plot(*xy[-1], "s", color=colour, ms=7, label="end")
 
 
 @_styled
@@ -248,7 +247,7 @@ def _forces(result):
     fig, ax = _figure(8.8, 4.8, legend=2.9)
     crush = result.scenario.contact.crush_limit
     force = result.force
-    (lo, hi), f_lim = _band(result), result.F_lim
+    (lo, hi), f_lim = _docking_band(), result.F_lim
     ax.axhspan(lo, hi, **_BAND, label=f"docking band [{lo:g}, {hi:g}] N")
     ax.axhline(f_lim, **_F_LIM, label=f"F_lim = {f_lim:g} N")
     for k, tip in enumerate(result.tips):
@@ -285,8 +284,8 @@ def _forces(result):
     return fig
 
 
-def _band(result) -> tuple[float, float]:
-    """The docking band a run is judged against, N (the sweep's verdict's)."""
+def _docking_band() -> tuple[float, float]:
+    """The docking band a run is judged against, N (the sweeps' verdict's)."""
     from .sweep.table import BAND
 
     return BAND
