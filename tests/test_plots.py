@@ -215,7 +215,9 @@ def test_force_map_splits_out_of_band_by_why_and_reads_1e5():
         ((_, verdict),) = [v for (k, mm), v in cases.items() if np.isclose([k, mm], [kg, m]).all()]
         assert patch.get_facecolor() == pytest.approx(to_rgba(plots._MAP_VERDICTS[verdict]))
     assert len(ax.patches) == len(cases)
-    assert [t.get_text() for t in ax.get_yticklabels()] == ["100", "1000", "1e4", "1e5"]
+    # K_g's axis needs 1e4 and 1e5, so every value on it reads as a power of ten; not mass's.
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["1e2", "1e3", "1e4", "1e5"]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["1", "100"]
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert legend == list(plots._MAP_VERDICTS)  # each verdict seen once, in its order
 
@@ -227,3 +229,4 @@ def test_force_map_splits_out_of_band_by_why_and_reads_1e5():
 )  # fmt: skip
 def test_tick_text_reads_large_and_small_numbers_as_powers_of_ten(value, text):
     assert plots._tick_text(value) == text
+    assert plots._tick_text(300.0, powers=True) == "3e2"

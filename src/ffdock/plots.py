@@ -769,9 +769,10 @@ def _verdict(row: dict, labels, band: tuple[float, float]) -> str:
     return "out of band, other"
 
 
-def _tick_text(v: float) -> str:
-    """A tick label: ``1e5`` or ``2.5e-4`` for large and small numbers, ``%g`` otherwise."""
-    if v != 0 and not 1e-3 <= abs(v) < 1e4:
+def _tick_text(v: float, powers: bool = False) -> str:
+    """A tick label: ``1e5`` or ``2.5e-4`` for large and small numbers (for every nonzero
+    number with ``powers``), ``%g`` otherwise."""
+    if v != 0 and (powers or not 1e-3 <= abs(v) < 1e4):
         mantissa, exponent = f"{v:.3e}".split("e")
         return f"{float(mantissa):g}e{int(exponent)}"
     return f"{v:g}"
@@ -832,7 +833,9 @@ def plot_force_map(result, row_key: str, col_key: str):
         if scale == "categories":
             set_ticks(range(len(values)), [value_text(v) for v in values])
         else:
-            set_ticks(values, [_tick_text(v) for v in values])
+            # An axis that needs a power of ten writes each of its values as one.
+            powers = any(_tick_text(v) != f"{v:g}" for v in values)
+            set_ticks(values, [_tick_text(v, powers) for v in values])
         set_ticks([], minor=True)
     counts = result.counts()
     lo, hi = result.band
