@@ -3,8 +3,8 @@
 The page is meshcat's own static page (``Visualizer.static_html()``: meshcat's JavaScript
 inlined, the scene as embedded commands) with the animation set to play on load. meshcat
 builds that page in its server from the scene it holds; :func:`write_html` runs that
-server's own command handler in this process (:class:`InProcessWindow`), so no server
-starts, no socket opens and the file is the only output.
+server's own command handler in this process (``InProcessWindow``), so no server starts,
+no socket opens and the file is the only output.
 """
 
 from __future__ import annotations
