@@ -17,6 +17,7 @@ import dataclasses
 import importlib.util
 import itertools
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -88,7 +89,7 @@ def oracle_rhs(system, t, x, mode):
     pose, twist = x[obj : obj + 3], x[obj + 3 : obj + 6]
     dx = np.zeros(system.size)
     # Contacts: the tips against their faces (MODEL.md section 2), forces on the tips.
-    forces, gammas, arms = [], [], []
+    forces, gammas, arms, corrections = [], [], [], []
     for k in range(n):
         face = system.faces[k]
         nrm = rot(pose[2]) @ np.array(face.normal)  # outward normal, world
@@ -108,11 +109,24 @@ def oracle_rhs(system, t, x, mode):
             dx[sensor.states.start] = (F - F_s) / sc.sensor.tau
         else:
             F_s = F
-        # Eqs 14-15, the paper's force-limit law, on the sensed force.
         fl, lim = sc.force_limit, system.part("force_limit", k)
         Y, swi = x[lim.states.start], mode[lim.modes.start]
-        gammas.append(1.0 - swi * (fl.K_ini + fl.K_GP * (F_s - fl.F_lim) + fl.K_GI * Y))
-        dx[lim.states.start] = swi * (-(fl.K_tau / fl.R_tau) * Y + (F_s - fl.F_lim))
+        if fl.law == "force_tracking":
+            # v_corr = c V tanh((F_d - F_s) / (R_A V)) along the grasp normal, T_s c_dot = 1 - c;
+            # a_corr its rate with the sensed force's rate the sensor knows: (F - F_s) / tau
+            # with a lag, 0 for the ideal sensor. gamma = 1.
+            V, c = fl.v_max, x[lim.states.start]
+            th = math.tanh((fl.F_d - F_s) / (fl.R_A * V))
+            c_dot = (1.0 - c) / fl.T_s
+            known_rate = (F - F_s) / sc.sensor.tau if sc.sensor.tau > 0 else 0.0
+            gammas.append(1.0)
+            corrections.append((c * V * th, c_dot * V * th - c * (1 - th**2) * known_rate / fl.R_A))
+            dx[lim.states.start] = c_dot
+        else:
+            # Eqs 14-15, the paper's force-limit law, on the sensed force.
+            gammas.append(1.0 - swi * (fl.K_ini + fl.K_GP * (F_s - fl.F_lim) + fl.K_GI * Y))
+            corrections.append((0.0, 0.0))
+            dx[lim.states.start] = swi * (-(fl.K_tau / fl.R_tau) * Y + (F_s - fl.F_lim))
         # The contact's book: its dissipation (F - dV_n/d delta) delta_dot + R_p s_dot^2.
         if active:
             spring = (
@@ -133,49 +147,72 @@ def oracle_rhs(system, t, x, mode):
         c_, s_ = math.cos(w_ * tau), math.sin(w_ * tau)
         v_ref = [tr.R * np.array([c_, s_])] * n
         a_ref = [tr.R * w_ * np.array([-s_, c_])] * n
-    # The closed loop: unknowns [v_dot, q_f_ddot (each arm), nu = -mu u (each arm)].
-    ct, fd = sc.controller, sc.foundation
-    MF = np.diag([fd.M_f, fd.M_f, fd.I_f])
-    ny = nv + n * (nf + d)
-    A, b = np.zeros((ny, ny)), np.zeros(ny)
-    A[:nv, :nv] = M
-    b[:nv] = -h + sum(J[k].T @ forces[k] for k in range(n))
-    scale = np.ones(nv)
-    scale[:nb] = ct.alpha
-    e = []
-    for k in range(n):
-        yq = slice(nv + k * nf, nv + (k + 1) * nf)
-        yu = slice(nv + n * nf + k * d, nv + n * nf + (k + 1) * d)
-        off = system.part("controller", k).states.start
-        q_f, q_f_dot, z = x[off : off + 3], x[off + 3 : off + 6], x[off + 6 : off + 8]
-        # Eqs 12-13: the lever from the base to the tip, turned by phi_f - phi.
-        rho = rot(q_f[2] - x[2]) @ (tips[k] - base)
-        J_f = np.array([[1.0, 0.0, -rho[1]], [0.0, 1.0, rho[0]]])
-        joints = rot(q_f[2] - x[2]) @ (J[k][:, nb:] @ v[nb:])  # the joints' share of the tip
-        rho_dot = q_f_dot[2] * np.array([-rho[1], rho[0]]) + joints
-        drift = q_f_dot[2] * np.array([-rho_dot[1], rho_dot[0]])  # d(J_f)/dt q_f_dot
-        n_k = system.squeeze[k]
-        P = np.outer(n_k, n_k)
-        g1 = 1.0 - gammas[k]
-        A_m, A_m_dot = J[k] * scale, dJ[k] * scale
-        e.append(v_ref[k] - A_m @ v - g1 * P @ (J_f @ q_f_dot))
-        A[nb:nv, yu] = J[k][:, nb:].T  # the joints take tau = J_theta^T (mu u) = -J_theta^T nu
-        A[yq, yq] = MF
-        A[yq, yu] = (ct.beta / ct.mu) * J_f.T
-        b[yq] = -fd.K_f * q_f - fd.R_f * q_f_dot
-        A[yu, :nv] = ct.M_c * A_m
-        A[yu, yq] = ct.M_c * g1 * P @ J_f
-        A[yu, yu] = -np.eye(d) / ct.mu
-        b[yu] = ct.M_c * (a_ref[k] - A_m_dot @ v - g1 * P @ drift) + ct.R_c * e[k] + ct.K_c * z
-    y = np.linalg.solve(A, b)
-    dx[:2] = rot(x[2]) @ v[:2]  # planar root: (x, y) rate from the base-frame velocity
-    dx[2:nv] = v[2:]
-    dx[nv : 2 * nv] = y[:nv]
-    for k in range(n):
-        off = system.part("controller", k).states.start
-        dx[off : off + 3] = x[off + 3 : off + 6]
-        dx[off + 3 : off + 6] = y[nv + k * nf : nv + (k + 1) * nf]
-        dx[off + 6 : off + 8] = e[k]
+    # The force-limit law's correction of each reference, along the arm's grasp normal.
+    v_ref = [v_ref[k] + corrections[k][0] * system.squeeze[k] for k in range(n)]
+    a_ref = [a_ref[k] + corrections[k][1] * system.squeeze[k] for k in range(n)]
+    transpose = sc.controller.law == "jacobian_transpose"
+    if transpose:
+        # tau = J*^T (K_p z + K_d (v_ref - v)) per arm, J* = J_theta - J_b M_bb^-1 M_b,theta
+        # (Umetani and Yoshida), z = x_ref - x; then M v_dot = -h + J^T f + [0; tau].
+        ct = sc.controller
+        tau, task = np.zeros(nv), []
+        for k in range(n):
+            off = system.part("controller", k).states.start
+            v_k = J[k] @ v
+            F_k = ct.K_p * x[off : off + 2] + ct.K_d * (v_ref[k] - v_k)
+            J_star = J[k][:, nb:] - J[k][:, :nb] @ np.linalg.solve(M[:nb, :nb], M[:nb, nb:])
+            tau[nb:] += J_star.T @ F_k
+            dx[off : off + 2] = v_ref[k] - v_k
+            task.append((F_k, J_star, v_k))
+        A = M
+        y = np.linalg.solve(M, -h + sum(J[k].T @ forces[k] for k in range(n)) + tau)
+        dx[:2] = rot(x[2]) @ v[:2]
+        dx[2:nv] = v[2:]
+        dx[nv : 2 * nv] = y
+    else:
+        # The closed loop: unknowns [v_dot, q_f_ddot (each arm), nu = -mu u (each arm)].
+        ct, fd = sc.controller, sc.foundation
+        MF = np.diag([fd.M_f, fd.M_f, fd.I_f])
+        ny = nv + n * (nf + d)
+        A, b = np.zeros((ny, ny)), np.zeros(ny)
+        A[:nv, :nv] = M
+        b[:nv] = -h + sum(J[k].T @ forces[k] for k in range(n))
+        scale = np.ones(nv)
+        scale[:nb] = ct.alpha
+        e = []
+        for k in range(n):
+            yq = slice(nv + k * nf, nv + (k + 1) * nf)
+            yu = slice(nv + n * nf + k * d, nv + n * nf + (k + 1) * d)
+            off = system.part("controller", k).states.start
+            q_f, q_f_dot, z = x[off : off + 3], x[off + 3 : off + 6], x[off + 6 : off + 8]
+            # Eqs 12-13: the lever from the base to the tip, turned by phi_f - phi.
+            rho = rot(q_f[2] - x[2]) @ (tips[k] - base)
+            J_f = np.array([[1.0, 0.0, -rho[1]], [0.0, 1.0, rho[0]]])
+            joints = rot(q_f[2] - x[2]) @ (J[k][:, nb:] @ v[nb:])  # the joints' share of the tip
+            rho_dot = q_f_dot[2] * np.array([-rho[1], rho[0]]) + joints
+            drift = q_f_dot[2] * np.array([-rho_dot[1], rho_dot[0]])  # d(J_f)/dt q_f_dot
+            n_k = system.squeeze[k]
+            P = np.outer(n_k, n_k)
+            g1 = 1.0 - gammas[k]
+            A_m, A_m_dot = J[k] * scale, dJ[k] * scale
+            e.append(v_ref[k] - A_m @ v - g1 * P @ (J_f @ q_f_dot))
+            A[nb:nv, yu] = J[k][:, nb:].T  # the joints take tau = J_theta^T (mu u) = -J_theta^T nu
+            A[yq, yq] = MF
+            A[yq, yu] = (ct.beta / ct.mu) * J_f.T
+            b[yq] = -fd.K_f * q_f - fd.R_f * q_f_dot
+            A[yu, :nv] = ct.M_c * A_m
+            A[yu, yq] = ct.M_c * g1 * P @ J_f
+            A[yu, yu] = -np.eye(d) / ct.mu
+            b[yu] = ct.M_c * (a_ref[k] - A_m_dot @ v - g1 * P @ drift) + ct.R_c * e[k] + ct.K_c * z
+        y = np.linalg.solve(A, b)
+        dx[:2] = rot(x[2]) @ v[:2]  # planar root: (x, y) rate from the base-frame velocity
+        dx[2:nv] = v[2:]
+        dx[nv : 2 * nv] = y[:nv]
+        for k in range(n):
+            off = system.part("controller", k).states.start
+            dx[off : off + 3] = x[off + 3 : off + 6]
+            dx[off + 3 : off + 6] = y[nv + k * nf : nv + (k + 1) * nf]
+            dx[off + 6 : off + 8] = e[k]
     # The object receives the opposite of each tip force, at the tip (Newton's third law).
     op = sc.object
     dx[obj : obj + 3] = twist
@@ -201,8 +238,24 @@ def oracle_rhs(system, t, x, mode):
             )
         lim, sensor = system.part("force_limit", k), system.part("sensor", k)
         F_s_dot = (F - F_s) / sc.sensor.tau if sc.sensor.tau > 0 else F_dot
+        if transpose:  # the books: the actuators' power F . (J* theta_dot), the ports', K_d's
+            F_k, J_star, v_k = task[k]
+            off = system.part("controller", k).states.start
+            e_k = v_ref[k] - v_k
+            books = [F_k @ (J_star @ v[nb:]), F_k @ v_ref[k], F_k @ v_k, ct.K_d * e_k @ e_k]
+            dx[off + 2 : off + 6] = books
+            continue
         fl = sc.force_limit
-        gamma_dot = -swi * (fl.K_GP * F_s_dot + fl.K_GI * dx[lim.states.start])
+        if fl.law == "force_tracking":
+            # the correction's true rate, with the sensed force's true rate
+            V, c = fl.v_max, x[lim.states.start]
+            th = math.tanh((fl.F_d - F_s) / (fl.R_A * V))
+            gamma_dot = 0.0
+            v_corr_dot = dx[lim.states.start] * V * th - c * (1 - th**2) * F_s_dot / fl.R_A
+        else:
+            gamma_dot = -swi * (fl.K_GP * F_s_dot + fl.K_GI * dx[lim.states.start])
+            v_corr_dot = 0.0
+        a_corr = corrections[k][1]
         off = system.part("controller", k).states.start
         q_f, q_f_dot = x[off : off + 3], x[off + 3 : off + 6]
         rho = rot(q_f[2] - x[2]) @ (tips[k] - base)
@@ -215,7 +268,8 @@ def oracle_rhs(system, t, x, mode):
             u @ ((J[k] * scale) @ v),  # out through the measurement port, u . v_m
             ct.beta * u @ v_tf,  # into the foundation by its drive
             g1 * (u @ n_k) * (n_k @ v_tf),  # out of the error's junction by the feedback
-            ct.M_c * (n_k @ e[k]) * gamma_dot * (n_k @ v_tf),  # the law's, into M_c
+            # the law's, into M_c: gamma's rate, and the correction's true rate beyond a_corr
+            ct.M_c * (n_k @ e[k]) * (gamma_dot * (n_k @ v_tf) + v_corr_dot - a_corr),
             ct.R_c * e[k] @ e[k],
             fd.R_f * q_f_dot @ q_f_dot,
         ]
@@ -253,6 +307,27 @@ SCENARIOS = {
     "no_foundation_drive": {"controller.beta": 0.0},
     "hunt_crossley": {"contact.law": "hunt_crossley", "contact.K": 900.0, "contact.n": 1.3},
     "lagging_sensor": {"sensor.tau": 0.002},
+    # The force-tracking law corrects the reference (v_corr, a_corr) and books what the
+    # closed loop neglected; with an ideal sensor and with a lagging one, on a stiff gripper.
+    "force_tracking": {"force_limit.law": "force_tracking", "contact.K_g": 1e4},
+    "force_tracking_lagging_sensor": {
+        "force_limit.law": "force_tracking",
+        "contact.K_g": 1e4,
+        "sensor.tau": 0.002,
+    },
+    # The transposed-Jacobian controller (no foundation), its reference corrected by the
+    # force-tracking law.
+    "jacobian_transpose": {
+        "controller.law": "jacobian_transpose",
+        "force_limit.law": "force_tracking",
+    },
+    "jacobian_transpose_lagging_sensor": {
+        "controller.law": "jacobian_transpose",
+        "controller.K_p": 3e3,
+        "controller.K_d": 50.0,
+        "force_limit.law": "force_tracking",
+        "sensor.tau": 0.002,
+    },
 }
 
 
@@ -405,7 +480,7 @@ def test_the_kernel_checks_sizes_before_its_unchecked_loops():
 def test_a_mass_matrix_that_is_not_positive_definite_is_reported():
     system = DockingSystem(load_scenario("paper"))
     x = system.initial_state()
-    system.loop.pinocchio.M[:] = 0.0  # the kernel reads Pinocchio's M through this view
+    system._pass.M[:] = 0.0  # the kernel reads Pinocchio's M through this view
     jac = tuple(np.zeros((6, system.robot.nv)) for _ in range(4))
     with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
         system.kernel.rhs(0.0, x, system.initial_mode(x), jac)
@@ -535,3 +610,158 @@ def test_three_arm_modes_start_in_contact_with_force_control_off(three_arm_scena
     guards = system.observe(0.0, x, mode)["guards"]
     contact = [g for g in system.guard_list if g.on == "contact_on"]
     assert all(guards[g.index] >= -SWITCH_HYSTERESIS for g in contact)
+
+
+# --------------------------------------------------------------------------- the series
+
+
+def rhs_samples(system, cases):
+    """What the right-hand side shows at each case: its outputs and guards (the closed loop
+    solved, the controllers' stored energies from its books), the tips, and Pinocchio's
+    momentum and kinetic energy of the robot from computeAllTerms."""
+    out = {"outputs": [], "guards": [], "tip": [], "tip_vel": [], "momentum": [], "kinetic": []}
+    robot = system.robot
+    model, data, nv = robot.model, robot.model.createData(), robot.nv
+    for t, x, mode in cases:
+        system.rhs(t, x, mode)
+        out["outputs"].append(system.kernel.outputs.copy())
+        out["guards"].append(system.kernel.guards.copy())
+        q, v = dy.configuration(robot, x[:nv]), x[nv : 2 * nv]
+        pin.computeAllTerms(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        out["tip"].append([data.oMf[f].translation[:2].copy() for f in robot.tip_frames])
+        out["tip_vel"].append(
+            [(pin.getFrameJacobian(model, data, f, LWA) @ v)[:2] for f in robot.tip_frames]
+        )
+        # About the world origin: L = L_G + c x p, with hg at the centre of mass c.
+        p, L_G, c = data.hg.linear, data.hg.angular, data.com[0]
+        out["momentum"].append([p[0], p[1], L_G[2] + c[0] * p[1] - c[1] * p[0]])
+        M = np.triu(data.M) + np.triu(data.M, 1).T
+        out["kinetic"].append(0.5 * v @ M @ v)  # v^T M v / 2
+    return {k: np.array(v) for k, v in out.items()}
+
+
+@pytest.mark.parametrize("name", ["paper", "lagging_sensor", "hunt_crossley", "force_tracking"])
+def test_the_compiled_pass_over_the_samples_shows_what_the_rhs_shows(name):
+    """samples() (observation pass, no solve) against the rhs (full pass and solve) at the same
+    states: the same laws on the same numbers, so equal to the round-off of the tip velocity
+    (J v summed by Pinocchio in the reference, by the kernel in samples())."""
+    overrides = {"force_limit.law": "force_tracking"} if name == "force_tracking" else {}
+    system = DockingSystem(load_scenario("paper", {**SCENARIOS.get(name, {}), **overrides}))
+    cases = list(random_cases(system, 48, seed=21))
+    ref = rhs_samples(system, cases)
+    got = system.samples(
+        np.array([c[0] for c in cases]), np.array([c[1] for c in cases]), [c[2] for c in cases]
+    )
+    for key, value in ref.items():
+        # 1e3 (the largest gain acting on a velocity, N s/m or N/m) x 100 eps of each value's
+        # scale: the summation order of J v and of the momentum's cross product.
+        scale = max(float(np.abs(value).max()), 1.0)
+        np.testing.assert_allclose(
+            got[key], value, rtol=0, atol=1e3 * ROUNDING * EPS * scale, err_msg=key
+        )
+
+
+def run_with_samples(scenario, monkeypatch):
+    """A run and what its series were made from: the samples' times, states, rates, modes."""
+    simulate_module = importlib.import_module("ffdock.simulate")
+
+    captured, collect = {}, simulate_module.collect
+
+    def capture(system, t, X, dX, modes, **kwargs):
+        captured.update(t=t, X=X, dX=dX, modes=modes)
+        return collect(system, t, X, dX, modes, **kwargs)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(simulate_module, "collect", capture)
+        result = simulate_module.simulate(scenario)
+    return result, captured
+
+
+def worst_power_error(scenario, monkeypatch):
+    """The largest difference, over the controllers' books, between the run's power series
+    (the dense output's rate) and the right-hand side's rate at the same samples, relative to
+    that book's peak power."""
+    result, cap = run_with_samples(scenario, monkeypatch)
+    system = DockingSystem(scenario)
+    samples = zip(cap["t"], cap["X"], cap["modes"], strict=True)
+    exact = np.array([system.rhs(t, x, m) for t, x, m in samples])
+    worst = 0.0
+    for part in system.parts_of("controller"):
+        tip = system.robot.tips[part.arm]
+        for name in part.state_names:
+            if not name.startswith(("W_", "D_")):
+                continue
+            rate = name.replace("W_", "P_", 1).replace("D_", "P_dissipated_", 1)
+            i = part.states.start + part.state_names.index(name)
+            peak = float(np.abs(exact[:, i]).max())
+            if peak > 0.0:
+                err = float(np.abs(result.power[f"{rate}_{tip}"] - exact[:, i]).max())
+                worst = max(worst, err / peak)
+    return worst
+
+
+def test_the_books_powers_are_the_rhs_rates_to_the_dense_outputs_accuracy(monkeypatch):
+    """The controllers' powers come from the solver's dense output, not from a second solve:
+    at the paper's tolerances within 1e-5 of each power's peak (measured 1.9e-6: the
+    interpolant's derivative error, in the docking phase's long steps), and 100 times tighter
+    tolerances shrink that error at least 10 times (an interpolant's error, not a bias)."""
+    scenario = load_scenario("paper")
+    loose = worst_power_error(scenario, monkeypatch)
+    tight = worst_power_error(
+        dataclasses.replace(
+            scenario,
+            solver=dataclasses.replace(
+                scenario.solver, rtol=scenario.solver.rtol / 100, atol=scenario.solver.atol / 100
+            ),
+        ),
+        monkeypatch,
+    )
+    assert loose <= 1e-5, loose
+    assert tight <= loose / 10, (loose, tight)
+    print(f"power error: {loose:.2e} of the peak at the paper's tolerances, {tight:.2e} tighter")
+
+
+# --------------------------------------------------------------------------- a moving object
+
+TWIST0 = [0.02, -0.01, 0.05]  # m/s, m/s, rad/s: drifting and spinning as the grasp begins
+
+
+def test_an_object_drifting_and_spinning_at_t0_carries_its_momentum_into_the_run():
+    """At t = 0 the robot is at rest and the object moves with twist0, so the total momentum
+    is the object's: p = M_b v, L_z = I_b omega + M_b (c x v)_z about the world origin."""
+    scenario = load_scenario("paper", {"object.twist0": TWIST0})
+    result = simulate(scenario)
+    assert result.status == "ok" and result.t[-1] == scenario.trajectory.t_end
+    m, inertia = scenario.object.mass, scenario.object.inertia
+    c, (vx, vy, w) = result.obj[0, :2], TWIST0
+    expected = [m * vx, m * vy, inertia * w + m * (c[0] * vy - c[1] * vx)]
+    # the sampled momentum is Pinocchio's and the object's at t = 0: round-off of ~1 kg m/s
+    np.testing.assert_allclose(result.momentum[0], expected, rtol=0, atol=100 * EPS)
+
+
+def test_total_momentum_is_conserved_with_a_moving_object_in_units_of_the_tolerance():
+    """Robot plus object, no longer zero: its drift below 1e-8 of the larger of the initial
+    momentum and the largest the object carries at the default tolerances (measured 1.8e-9),
+    and 100 times tighter tolerances shrink it at least 10 times (measured 55 times)."""
+    scenario = load_scenario("paper", {"object.twist0": TWIST0})
+    loose = simulate(scenario).momentum_drift()
+    sv = scenario.solver
+    tight = simulate(
+        dataclasses.replace(
+            scenario, solver=dataclasses.replace(sv, rtol=sv.rtol / 100, atol=sv.atol / 100)
+        )
+    ).momentum_drift()
+    for key in ("linear_rel", "angular_rel"):
+        assert loose[key] <= 1e-8, (key, loose[key])
+        assert tight[key] <= loose[key] / 10, (key, loose[key], tight[key])
+
+
+@pytest.mark.parametrize(
+    "value, expected",
+    [([0.1, 0.2], "expected a list of 3 numbers"), ([0.1, "x", 0.0], "object.twist0[1]")],
+)
+def test_a_twist0_that_is_not_three_numbers_is_a_one_line_error(value, expected):
+    with pytest.raises(ffdock.FfdockError, match=re.escape(expected)) as info:
+        load_scenario("paper", {"object.twist0": value})
+    assert "\n" not in str(info.value)

@@ -195,20 +195,14 @@ def _tip_coordinate(result, k: int, axis: int, fig_no: int | None):
     return fig
 
 
-def _base_rotation_peak(result) -> tuple[float, float]:
-    """``(t, rotation)``: when the base turned farthest from its start, and by how much (deg)."""
-    turn = np.degrees(result.base[:, 2] - result.base[0, 2])
-    i = int(np.argmax(np.abs(turn)))
-    return float(result.t[i]), float(turn[i])
-
-
 @_styled
 def _base_rotation(result):
     fig, ax = _figure(legend=2.3)
     phi = np.degrees(result.base[:, 2])
     ax.plot(result.t, phi, color=_ELEMENTS["robot"], lw=1.8, label="base angle phi")
     _t0_line(ax, result)
-    t_peak, peak = _base_rotation_peak(result)
+    peak_rad, t_peak = result.peak_base_rotation()
+    peak = math.degrees(peak_rad)
     end = float(phi[-1] - phi[0])
     ax.plot(t_peak, phi[0] + peak, "o", color="k", ms=7, mfc="white", mew=2,
             label=f"largest: {peak:.2f} deg at {t_peak:.2f} s")  # fmt: skip

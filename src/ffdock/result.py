@@ -1,11 +1,14 @@
 """A run's result: its series, sampled from the parts, its energy books, its summary and files.
 
 :func:`collect` turns what :func:`ffdock.simulate.simulate` integrated (the
-states on the sample grid and the modes they were in) into a :class:`Result`:
-per sample, one evaluation of the right-hand side
-(:meth:`ffdock.system.DockingSystem.samples`: the Pinocchio pass for the tips, the
-robot's momentum and kinetic energy, and the compiled parts), so every series is
-the parts' own law at that sample. Arrays are time-major and read-only.
+states on the sample grid, their rates and the modes they were in) into a
+:class:`Result`: one compiled pass over the samples
+(:meth:`ffdock.system.DockingSystem.samples`: per sample a Pinocchio pass for the
+tips, the robot's momentum and kinetic energy, then the compiled parts, without the
+closed loop's solve), so every series is the parts' own law at that sample. The
+powers of the energy books that need the state's derivative (the controllers'
+ports) are the rates of the books the solver integrated, from its dense output
+(:mod:`ffdock.simulate`). Arrays are time-major and read-only.
 
 The energy books (:attr:`Result.energy`, J, and :attr:`Result.power`, W), per
 domain, each element named after its arm's tip:
@@ -33,6 +36,7 @@ per-arm figures of :meth:`Result.summary` follow the arms and their labels.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import math
@@ -43,31 +47,36 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import dynamics as dy
+from ._version import __version__
+from .books import DOMAIN_NAMES, Book
+from .errors import InputError, InstallError, show
 from .grasp import Face, object_kinetic_energy, object_momentum
-from .impedance import ARM_BOOKS, ARM_STORED
-from .io import atomic_write_bytes, atomic_write_text
-from .scenario import Scenario, scenario_to_dict
+from .io import atomic_write_bytes, atomic_write_text, mark
+from .scenario import Scenario, scenario_from_dict, scenario_to_dict
 from .system import PHASES, DockingSystem
 
-__all__ = ["DOMAINS", "SERIES", "Event", "Result", "collect", "csv_columns", "energy_columns"]
+__all__ = [
+    "BODY_BOOKS", "DOMAINS", "SERIES", "Event", "Result", "arm_books", "collect", "csv_columns",
+    "energy_columns",
+]  # fmt: skip
 
-#: The energy books by domain: stored elements, work in (each with its sign) and dissipated;
-#: a name ending in ``_`` is one element per arm (``<name><tip>``).
-DOMAINS = {
-    "physical": {
-        "stored": ("T_robot", "T_object", "V_contact_"),
-        "work": (("W_actuator_", 1.0),),
-        "dissipated": ("D_contact_",),
-    },
-    "controller": {
-        "stored": ("V_controller_", "T_foundation_", "V_foundation_"),
-        "work": (
-            ("W_reference_", 1.0), ("W_measurement_", -1.0), ("W_drive_", 1.0),
-            ("W_feedback_", -1.0), ("W_law_", 1.0),
-        ),
-        "dissipated": ("D_controller_", "D_foundation_"),
-    },
-}  # fmt: skip
+#: The two domains whose energy books close separately (:mod:`ffdock.books`).
+DOMAINS = DOMAIN_NAMES
+
+#: The bodies' stored energies, which the robot and the object hold in the physical domain:
+#: the robot's kinetic energy (Pinocchio's ``v^T M v / 2``) and the object's.
+BODY_BOOKS = (
+    Book(name="T_robot", domain="physical", kind="stored", source="kinetic", label="robot"),
+    Book(name="T_object", domain="physical", kind="stored", source="kinetic", label="object"),
+)
+
+
+def arm_books(scenario: Scenario) -> tuple[Book, ...]:
+    """The books each arm's parts declare, in the order of ``energy.csv``'s per-arm columns:
+    its contact's (``[contact] law``), then its controller's (``[controller] law``)."""
+    return (*scenario.contact.BOOKS, *scenario.controller.BOOKS)
+
 
 #: The time-major arrays of a :class:`Result` besides its :attr:`~Result.series`, as
 #: ``trajectory.npz`` stores them.
@@ -178,10 +187,17 @@ class Result:
         return np.linalg.norm(self.tip - self.tip_ref, axis=-1)
 
     def momentum_drift(self) -> dict[str, float]:
-        """Largest change of total momentum, absolute and relative to what the object carried."""
+        """Largest change of total momentum, absolute and relative to the larger of the initial
+        total momentum and the largest the object carried."""
         d = np.abs(self.momentum - self.momentum[0])
-        p_scale = max(float(np.linalg.norm(self.momentum_object[:, :2], axis=1).max()), 1e-300)
-        l_scale = max(float(np.abs(self.momentum_object[:, 2]).max()), 1e-300)
+        p_scale = max(
+            float(np.linalg.norm(self.momentum[0, :2])),
+            float(np.linalg.norm(self.momentum_object[:, :2], axis=1).max()),
+            1e-300,
+        )
+        l_scale = max(
+            abs(float(self.momentum[0, 2])), float(np.abs(self.momentum_object[:, 2]).max()), 1e-300
+        )
         lin = float(np.linalg.norm(self.momentum[:, :2] - self.momentum[0, :2], axis=1).max())
         return {
             "linear_abs": lin,
@@ -215,6 +231,17 @@ class Result:
             "dissipated_controller_J": float(self.energy["controller_dissipated"][-1]),
             "peak_actuator_power_W": peak,
         }
+
+    def peak_base_rotation(self) -> tuple[float, float | None]:
+        """The base's largest rotation from its initial angle (rad, signed) and when (s).
+
+        ``(0.0, None)`` for a run without samples.
+        """
+        if not self.t.size:
+            return 0.0, None
+        turn = self.base[:, 2] - self.base[0, 2]
+        i = int(np.argmax(np.abs(turn)))
+        return float(turn[i]), float(self.t[i])
 
     def first_time_at_F_lim(self) -> dict[str, float | None]:
         """When each arm's normal force first reached F_lim, s (None: never).
@@ -252,6 +279,7 @@ class Result:
         }
         kinds = {e.kind for e in self.events}
         turn = float(self.base[-1, 2] - self.base[0, 2]) if self.t.size else 0.0
+        peak, t_peak = self.peak_base_rotation()
         return {
             "scenario": self.scenario.name,
             "status": self.status,
@@ -264,6 +292,9 @@ class Result:
             "max_tracking_error": tracking,
             "base_rotation_end_rad": turn,
             "base_rotation_end_deg": math.degrees(turn),
+            "base_rotation_peak_rad": peak,
+            "base_rotation_peak_deg": math.degrees(peak),
+            "base_rotation_peak_t": t_peak,
             "momentum_drift": self.momentum_drift() if self.t.size else None,
             "energy_residual": self.energy_residual() if self.t.size else None,
             "energy": self.energy_summary() if self.t.size else None,
@@ -276,20 +307,25 @@ class Result:
         }
 
     def save(self, directory: str | Path) -> dict[str, Path]:
-        """Write ``trajectory.csv``, ``energy.csv``, ``trajectory.npz`` and ``summary.json`` atomically.
+        """Write ``trajectory.csv``, ``energy.csv``, ``trajectory.npz`` and ``summary.json``.
 
-        Returns the paths written, by name.
+        Each file is written atomically (a reader never sees a half-written one), and
+        the directory is marked as ffdock's (:func:`ffdock.io.mark`). ``trajectory.npz``
+        holds every array of the run and, as ``meta`` (a JSON text), the rest: the
+        scenario, the arms, the faces, the events, the status, so that
+        :meth:`Result.load` gives back this result. Returns the paths written, by name.
         """
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         columns = csv_columns(self.labels)
-        energy = energy_columns(self.tips)
+        energy = energy_columns(self.tips, arm_books(self.scenario))
         paths = {
             "csv": directory / "trajectory.csv",
             "energy": directory / "energy.csv",
             "npz": directory / "trajectory.npz",
             "summary": directory / "summary.json",
         }
+        mark(directory, [p.name for p in paths.values()])
         atomic_write_text(
             paths["csv"], _csv_text({name: get(self) for name, get in columns}, self.t.size)
         )
@@ -299,9 +335,13 @@ class Result:
         )
         npz = io.BytesIO()
         arrays = {name: getattr(self, name) for name in SERIES}
+        books = {**self.series, **self.energy, **self.power}
+        clash = (set(arrays) | {"columns", "meta"}) & set(books)
+        if clash or len(books) != len(self.series) + len(self.energy) + len(self.power):
+            raise AssertionError(f"trajectory.npz: series names collide: {sorted(clash)}")
         np.savez_compressed(
-            npz, columns=np.array([name for name, _ in columns]), **arrays, **self.series,
-            **self.energy, **self.power,
+            npz, columns=np.array([name for name, _ in columns]), meta=np.array(self._meta()),
+            **arrays, **books,
         )  # fmt: skip
         atomic_write_bytes(paths["npz"], npz.getvalue())
         summary = self.summary()
@@ -311,6 +351,214 @@ class Result:
             json.dumps(summary, indent=2, allow_nan=False, default=_json_default) + "\n",
         )
         return paths
+
+    def _meta(self) -> str:
+        """What ``trajectory.npz`` holds besides the arrays, as JSON text (:meth:`load`)."""
+        meta = {
+            "format": NPZ_FORMAT,
+            "version": __version__,
+            "scenario": scenario_to_dict(self.scenario),
+            "tips": list(self.tips),
+            "labels": list(self.labels),
+            "urdf": self.urdf,
+            "faces": [[*f.normal, f.offset, f.anchor] for f in self.faces],
+            "F_lim": self.F_lim,
+            "events": [list(e) for e in self.events],
+            "status": self.status,
+            "message": self.message,
+            "t_fail": self.t_fail,
+            "nfev": self.nfev,
+            "n_pieces": self.n_pieces,
+            "wall_time_s": self.wall_time_s,
+            "series": list(self.series),
+            "energy": list(self.energy),
+            "power": list(self.power),
+        }
+        return json.dumps(meta, allow_nan=False, default=_json_default)
+
+    @classmethod
+    def load(cls, directory: str | Path) -> Result:
+        """Read back the run that :meth:`save` (or ``ffdock dock``) wrote into ``directory``.
+
+        Every array, the scenario, the arms, the events and the status come from its
+        ``trajectory.npz``; the result equals the one that was saved (``==``), a failed
+        run's included.
+
+        Raises
+        ------
+        InputError
+            ``directory`` has no ``trajectory.npz`` that ffdock wrote.
+        """
+        directory = Path(directory)
+        path = directory / "trajectory.npz"
+        accepted = "expected a directory written by `ffdock dock` or Result.save"
+        try:
+            found = path.is_file()
+        except (OSError, ValueError) as exc:
+            raise InputError(
+                show(str(directory)), f"is not a usable path ({exc})", accepted
+            ) from None
+        if not found:
+            wrong = "has no trajectory.npz" if directory.is_dir() else "is not a directory"
+            raise InputError(str(directory), wrong, accepted)
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                if "meta" not in npz.files:
+                    raise InputError(
+                        str(path), "has no 'meta' entry (written by an older ffdock)",
+                        "expected one that this ffdock's Result.save wrote; run the scenario again",
+                    )  # fmt: skip
+                meta = json.loads(str(npz["meta"]))
+                arrays = {name: npz[name] for name in npz.files if name not in ("meta", "columns")}
+        except (OSError, ValueError, KeyError) as exc:
+            raise InputError(str(path), f"cannot be read ({exc})", accepted) from None
+        form = meta.get("format") if isinstance(meta, dict) else None
+        if form != NPZ_FORMAT:
+            raise InputError(
+                str(path), f"has the meta format {show(form)}", f"expected {NPZ_FORMAT}"
+            )
+        missing = [
+            n
+            for n in (*SERIES, *meta["series"], *meta["energy"], *meta["power"])
+            if n not in arrays
+        ]
+        if missing:
+            raise InputError(str(path), f"lacks the arrays {show(missing)}", accepted)
+        scenario = scenario_from_dict(meta["scenario"], where=f"{path}: meta.scenario")
+        return cls(
+            scenario=scenario,
+            tips=tuple(meta["tips"]),
+            labels=tuple(meta["labels"]),
+            urdf=meta["urdf"],
+            **{name: _frozen(arrays[name]) for name in SERIES},
+            series={name: _frozen(arrays[name]) for name in meta["series"]},
+            energy={name: _frozen(arrays[name]) for name in meta["energy"]},
+            power={name: _frozen(arrays[name]) for name in meta["power"]},
+            faces=tuple(_face(*f) for f in meta["faces"]),
+            F_lim=meta["F_lim"],
+            events=tuple(Event(*e) for e in meta["events"]),
+            status=meta["status"],
+            message=meta["message"],
+            t_fail=meta["t_fail"],
+            nfev=meta["nfev"],
+            n_pieces=meta["n_pieces"],
+            wall_time_s=meta["wall_time_s"],
+        )
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when every field is: arrays element by element (and of the same dtype)."""
+        if type(other) is not type(self):
+            return NotImplemented
+        for f in dataclasses.fields(self):
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if isinstance(a, np.ndarray):
+                if not _same_array(a, b):
+                    return False
+            elif isinstance(a, Mapping):
+                if list(a) != list(b) or not all(_same_array(a[k], b[k]) for k in a):
+                    return False
+            elif a != b:
+                return False
+        return True
+
+    def to_dataframe(self):
+        """``trajectory.csv``'s columns (:func:`csv_columns`) as a pandas DataFrame indexed by ``t``, s.
+
+        Needs pandas (``pip install 'ffdock[data]'``).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise InstallError(
+                "pandas is not installed; Result.to_dataframe needs it: pip install 'ffdock[data]'"
+            ) from None
+        columns = csv_columns(self.labels)
+        return pd.DataFrame(
+            {name: get(self) for name, get in columns[1:]},
+            index=pd.Index(self.t, name=columns[0][0]),
+        )
+
+    def _headline(self) -> list[tuple[str, str]]:
+        """The rows of ``repr`` and ``_repr_html_``: (what, value)."""
+        arms = ", ".join(
+            f"{tip} ({label})" for tip, label in zip(self.tips, self.labels, strict=True)
+        )
+        rows = [("scenario", repr(self.scenario.name)), ("arms", arms), ("status", self.status)]
+        if self.status != "ok":
+            at = "" if self.t_fail is None else f" at t = {self.t_fail:.6g} s"
+            rows.append(("failed", f"{self.message}{at}"))
+        span = (
+            f"{self.t[0]:.4g} .. {self.t[-1]:.4g} s, {self.t.size} samples"
+            if self.t.size
+            else "no samples"
+        )
+        rows.append(("span", span))
+        rows.append(
+            (
+                "solver",
+                f"{self.nfev} RHS evaluations, {self.n_pieces} pieces, {self.wall_time_s:.2f} s",
+            )
+        )
+        if not self.t.size:
+            return rows
+        first = self.first_time_at_F_lim()
+        rows.append((
+            f"first F >= F_lim = {self.F_lim:g} N",
+            ", ".join(f"{k} {'never' if t is None else f'{t:.2f} s'}" for k, t in first.items()),
+        ))  # fmt: skip
+        dock = self.phase == "dock"
+        if dock.any():
+            rows.append((
+                "docking force",
+                ", ".join(f"{tip} {self.force[dock, k].min():.1f} .. {self.force[dock, k].max():.1f} N"
+                          for k, tip in enumerate(self.tips)),
+            ))  # fmt: skip
+        err = self.tracking_error()
+        rows.append(
+            (
+                "max tracking error",
+                ", ".join(
+                    f"{tip} {100 * err[:, k].max():.2f} cm" for k, tip in enumerate(self.tips)
+                ),
+            )
+        )
+        peak, t_peak = self.peak_base_rotation()
+        end = float(self.base[-1, 2] - self.base[0, 2])
+        rows.append((
+            "base rotation",
+            f"end {math.degrees(end):.3f} deg, peak {math.degrees(peak):.2f} deg at {t_peak:.2f} s",
+        ))  # fmt: skip
+        return rows
+
+    def __repr__(self) -> str:
+        rows = self._headline()
+        width = max(len(k) for k, _ in rows)
+        return "<ffdock Result\n" + "\n".join(f"  {k:<{width}}  {v}" for k, v in rows) + ">"
+
+    def _repr_html_(self) -> str:
+        from html import escape
+
+        cells = "".join(
+            f"<tr><th style='text-align:left'>{escape(k)}</th><td style='text-align:left'>{escape(v)}</td></tr>"
+            for k, v in self._headline()
+        )
+        return f"<table><caption>ffdock Result</caption>{cells}</table>"
+
+
+#: The layout of ``trajectory.npz``'s ``meta`` entry that :meth:`Result.load` reads.
+NPZ_FORMAT = 1
+
+
+def _face(nx: float, ny: float, offset: float, anchor: float) -> Face:
+    return Face((nx, ny), offset, anchor)
+
+
+def _same_array(a, b) -> bool:
+    return (
+        isinstance(b, np.ndarray)
+        and a.dtype == b.dtype
+        and np.array_equal(a, b, equal_nan=a.dtype.kind in "fc")
+    )
 
 
 def csv_columns(labels: tuple[str, ...]) -> list[tuple[str, Callable[[Result], np.ndarray]]]:
@@ -349,53 +597,59 @@ def csv_columns(labels: tuple[str, ...]) -> list[tuple[str, Callable[[Result], n
 BOOK_TOTALS = ("stored", "work", "dissipated")
 
 
-def energy_columns(tips: tuple[str, ...]) -> list[str]:
-    """The columns of ``energy.csv`` after ``t`` (J): the physical totals over the arms first,
-    ``T_robot, T_object, V_contact, D_contact, W_actuator``, then one column per element and
-    arm (named ``<element>_<tip>``), then each domain's residual."""
-    per_arm = ("V_contact", "D_contact", "W_actuator", *ARM_STORED, *ARM_BOOKS[1:])
+def energy_columns(tips: tuple[str, ...], books: tuple[Book, ...]) -> list[str]:
+    """The columns of ``energy.csv`` after ``t`` (J), for arms whose parts declare ``books``
+    (:func:`arm_books`): the bodies' ``T_robot, T_object``, each physical book's total over
+    the arms (``V_contact, D_contact, W_actuator`` for the paper's parts), then one column
+    per book and arm (``<name>_<tip>``; the physical domain's first), then each domain's
+    residual."""
+    ordered = [b for b in books if b.domain == "physical"]
+    ordered += [b for b in books if b.domain != "physical"]
     return [
-        "T_robot", "T_object", "V_contact", "D_contact", "W_actuator",
-        *(f"{name}_{tip}" for tip in tips for name in per_arm),
+        *(b.name for b in BODY_BOOKS),
+        *(b.name for b in books if b.domain == "physical"),
+        *(f"{b.name}_{tip}" for tip in tips for b in ordered),
         *(f"residual_{domain}" for domain in DOMAINS),
-    ]  # fmt: skip
+    ]
 
 
 def _books(system: DockingSystem, X, dX, outputs, kinetic, twist):
-    """The energy and power series (module docstring) from the samples."""
+    """The energy and power series (module docstring) from the samples: every book each part
+    declares (:class:`ffdock.books.Book`), its power, and each domain's totals and residual."""
     tips, energy, power = system.robot.tips, {}, {}
     energy["T_robot"], energy["T_object"] = (
         kinetic,
         object_kinetic_energy(system.scenario.object, twist),
     )
+    sums = {d: {kind: [] for kind in BOOK_TOTALS} for d in DOMAINS}
+    sums["physical"]["stored"] += [energy["T_robot"], energy["T_object"]]
+    per_book: dict[str, list[np.ndarray]] = {}
     for part in system.parts:
         if part.arm is None:
             continue
         tip = tips[part.arm]
-        if part.kind == "contact":
-            out = part.outputs.start
-            names = part.output_names
-            energy[f"V_contact_{tip}"] = outputs[:, out + names.index("potential")]
-            energy[f"D_contact_{tip}"] = X[:, part.states.start + part.state_names.index("D")]
-            power[f"P_contact_{tip}"] = outputs[:, out + names.index("power")]
-            power[f"P_dissipated_contact_{tip}"] = outputs[:, out + names.index("dissipation")]
-        elif part.kind == "controller":
-            for j, name in enumerate(part.output_names):
-                energy[f"{name}_{tip}"] = outputs[:, part.outputs.start + j]
-            for name in ARM_BOOKS:
-                i = part.states.start + part.state_names.index(name)
-                rate = name.replace("W_", "P_", 1).replace("D_", "P_dissipated_", 1)
-                energy[f"{name}_{tip}"], power[f"{rate}_{tip}"] = X[:, i], dX[:, i]
-    for total in ("V_contact", "D_contact", "W_actuator"):
-        energy[total] = sum(energy[f"{total}_{tip}"] for tip in tips)
 
-    def each(name):
-        return [energy[f"{name}{tip}"] for tip in tips] if name.endswith("_") else [energy[name]]
+        def output(name, part=part):
+            return outputs[:, part.outputs.start + part.output_names.index(name)]
 
-    for domain, book in DOMAINS.items():
-        stored = sum(e for name in book["stored"] for e in each(name))
-        work = sum(sign * e for name, sign in book["work"] for e in each(name))
-        dissipated = sum(e for name in book["dissipated"] for e in each(name))
+        for book in getattr(part.params, "BOOKS", ()):
+            if book.kind == "stored":
+                series = output(book.source)
+            else:
+                i = part.states.start + part.state_names.index(book.source)
+                series = X[:, i]
+                power[f"{book.power}_{tip}"] = output(book.rate) if book.rate else dX[:, i]
+            energy[f"{book.name}_{tip}"] = series
+            sums[book.domain][book.kind].append(book.sign * series)
+            if book.domain == "physical":
+                per_book.setdefault(book.name, []).append(series)
+        for name, source in getattr(part.params, "POWERS", ()):
+            power[f"{name}_{tip}"] = output(source)
+    for name, series in per_book.items():  # each physical book's total over the arms
+        energy[name] = sum(series)
+    zero = np.zeros_like(kinetic)
+    for domain, kinds in sums.items():
+        stored, work, dissipated = (sum(kinds[k], zero) for k in BOOK_TOTALS)
         energy[f"{domain}_stored"], energy[f"{domain}_work"] = stored, work
         energy[f"{domain}_dissipated"] = dissipated
         energy[f"residual_{domain}"] = stored - stored[:1] - work + dissipated
@@ -424,6 +678,7 @@ def collect(
     system: DockingSystem,
     t: np.ndarray,
     X: np.ndarray,
+    dX: np.ndarray,
     modes: list[np.ndarray],
     *,
     events: tuple[Event, ...],
@@ -434,10 +689,11 @@ def collect(
     n_pieces: int = 0,
     wall_time_s: float = 0.0,
 ) -> Result:
-    """The :class:`Result` of the samples ``X`` (N, n_state) at times ``t`` in ``modes`` (one per sample)."""
+    """The :class:`Result` of the samples ``X`` (N, n_state), their rates ``dX`` (N, n_state),
+    at times ``t`` in ``modes`` (one per sample)."""
     sc, robot, n = system.scenario, system.robot, t.size
     samples = system.samples(t, X, modes)
-    outputs, dX = samples["outputs"], samples["dx"]
+    outputs = samples["outputs"]
     series = {}
     for part in system.parts:
         if part.arm is None:
@@ -451,7 +707,7 @@ def collect(
     robot_states = system.part("robot").states.start
     obj = system.part("object").states
     qm = X[:, robot_states : robot_states + robot.nv]
-    q = system.loop.configuration(qm)
+    q = dy.configuration(robot, qm)
     pose, twist = X[:, obj.start : obj.start + 3], X[:, obj.start + 3 : obj.start + 6]
     mom_obj = object_momentum(sc.object, pose, twist)
     mom_robot, tip = samples["momentum"], samples["tip"]
