@@ -369,6 +369,7 @@ class _Writing:
                 bar_format="{desc} {postfix} [{n} done, {elapsed}]",
                 file=sys.stderr,
                 disable=None,
+                mininterval=0,  # each file named as it is written, however close together
             )
 
     def __call__(self, name: str) -> None:
