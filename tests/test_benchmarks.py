@@ -10,6 +10,8 @@ from pathlib import Path
 
 from expected import PAPER_FIGURES
 
+from ffdock.io import MARKER
+
 RUN = Path(__file__).resolve().parents[1] / "benchmarks" / "run.py"
 
 
@@ -65,12 +67,13 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
     for key in ("speedup_2_vs_1", "wall_1_process_s", "wall_2_processes_s"):
         assert _is_summary(sweep[key]), (key, sweep[key])
 
-    # The end-to-end job wrote every output: data, each figure ffdock draws, the replay.
+    # The end-to-end job wrote every output: data, each figure ffdock draws, the replay, and
+    # the mark of a directory ffdock owns.
     e2e = results["end_to_end"]
     for key in ("ratio_to_import", "dock_s", "import_s"):
         assert _is_summary(e2e[key]), (key, e2e[key])
     assert set(e2e["outputs"]) == {"trajectory.csv", "energy.csv", "trajectory.npz",
-                                   "summary.json", "replay.html", *PAPER_FIGURES}  # fmt: skip
+                                   "summary.json", "replay.html", MARKER, *PAPER_FIGURES}  # fmt: skip
 
     # The profile found the frames it sums: the shares are named and the call tree holds
     # the functions they are taken from (their sizes are timings, for benchmarks/ only).
