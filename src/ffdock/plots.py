@@ -55,7 +55,24 @@ _ELEMENTS = {
     "foundation spring": "tab:brown",  # K_f, R_f
     "drive": "tab:pink",  # the controller's drive into the foundation
     "feedback": "goldenrod",  # the foundation's velocity feedback
+    "reference": "tab:blue",  # a controller's reference port
+    "measurement": "tab:red",  # and its measurement port
 }
+_KNOWN_ELEMENTS = frozenset(_ELEMENTS)
+#: Colours for the elements of a law ffdock does not know, in the order they first appear.
+_MORE_ELEMENTS = ("tab:gray", "tab:green", "navy", "maroon", "teal", "darkkhaki")
+
+
+def _element_colour(element: str) -> str:
+    """An energy book's element's colour: :data:`_ELEMENTS`'s, else one of
+    :data:`_MORE_ELEMENTS` kept for that element name in every figure."""
+    if element not in _ELEMENTS:
+        _ELEMENTS[element] = _MORE_ELEMENTS[
+            sum(name not in _KNOWN_ELEMENTS for name in _ELEMENTS) % len(_MORE_ELEMENTS)
+        ]
+    return _ELEMENTS[element]
+
+
 _BAND = {"color": "tab:green", "alpha": 0.15}
 _F_LIM = {"color": "k", "ls": "--", "lw": 1.0}
 _CRUSH = "#c2185b"
@@ -374,24 +391,22 @@ def _energy(result):
     fig, (stored_ax, dissipated_ax, residual_ax) = _figure(
         10.0, 9.8, rows=3, legend=3.1, top=0.4, gap=0.75
     )
+    from .result import BODY_BOOKS, arm_books
+
     e, t, tips = result.energy, result.t, result.tips
-    stored = [("T_robot", "robot", "robot kinetic", 0), ("T_object", "object", "object kinetic", 0)]
+    # What the parts declare (ffdock.books): the bodies' stored energies, then per arm every
+    # stored and every dissipated book of its contact and its controller.
+    stored = [(b.name, b.part_of, f"{b.label} kinetic", 0) for b in BODY_BOOKS]
     dissipated = []
+    books = arm_books(result.scenario)
     for k, tip in enumerate(tips):
-        stored += [
-            (f"V_contact_{tip}", "contact", f"contact, {tip}", k),
-            (f"V_controller_{tip}", "controller", f"controller M_c, K_c, {tip}", k),
-            (f"T_foundation_{tip}", "foundation mass", f"foundation kinetic, {tip}", k),
-            (f"V_foundation_{tip}", "foundation spring", f"foundation spring, {tip}", k),
-        ]
-        dissipated += [
-            (f"D_contact_{tip}", "contact", f"contact, {tip}", k),
-            (f"D_controller_{tip}", "controller", f"controller R_c, {tip}", k),
-            (f"D_foundation_{tip}", "foundation spring", f"foundation R_f, {tip}", k),
-        ]
+        stored += [(f"{b.name}_{tip}", b.part_of, f"{b.label}, {tip}", k)
+                   for b in books if b.kind == "stored"]  # fmt: skip
+        dissipated += [(f"{b.name}_{tip}", b.part_of, f"{b.label}, {tip}", k)
+                       for b in books if b.kind == "dissipated"]  # fmt: skip
     layers = stored_ax.stackplot(
         t, *(e[name] for name, *_ in stored), labels=[label for _, _, label, _ in stored],
-        colors=[_ELEMENTS[element] for _, element, _, _ in stored], alpha=0.85,
+        colors=[_element_colour(element) for _, element, _, _ in stored], alpha=0.85,
     )  # fmt: skip
     for layer, (name, _, _, k) in zip(layers, stored, strict=True):
         if k % 2 and name not in ("T_robot", "T_object"):
@@ -400,7 +415,7 @@ def _energy(result):
     stored_ax.set(ylabel="stored energy (J)", title="Energy stored by each element (stacked)")
     _legend_right(stored_ax, ncols=1)
     for name, element, label, k in dissipated:
-        dissipated_ax.plot(t, e[name], **_in_colour(k, _ELEMENTS[element]), label=label)
+        dissipated_ax.plot(t, e[name], **_in_colour(k, _element_colour(element)), label=label)
     dissipated_ax.set(
         ylabel="dissipated since t = 0 (J)", title="Energy dissipated by each element"
     )
@@ -429,16 +444,17 @@ def _energy(result):
 def _power(result):
     """The power through each arm's main ports, with force control's events marked per arm."""
     fig, ax = _figure(10.0, 5.6, legend=3.1)
-    ports = {
-        "P_actuator": ("robot", "actuators into the robot"),
-        "P_contact": ("contact", "into the contact"),
-        "P_drive": ("drive", "drive into the foundation"),
-        "P_feedback": ("feedback", "foundation's feedback"),
-    }
+    from .result import arm_books
+
+    # The ports the parts declare: each book drawn among them (ffdock.books.Book.port) and each
+    # contact's port powers.
+    books = arm_books(result.scenario)
+    ports = [(b.power, b.part_of, b.label) for b in books if b.port]
+    ports += [(name, "contact", "into the contact") for name, _ in result.scenario.contact.POWERS]
     for k, tip in enumerate(result.tips):
-        for name, (element, label) in ports.items():
-            ax.plot(result.t, result.power[f"{name}_{tip}"], **_in_colour(k, _ELEMENTS[element]),
-                    label=f"{label}, {tip}")  # fmt: skip
+        for name, element, label in ports:
+            ax.plot(result.t, result.power[f"{name}_{tip}"],
+                    **_in_colour(k, _element_colour(element)), label=f"{label}, {tip}")  # fmt: skip
     _t0_line(ax, result)
     lo, hi = ax.get_ylim()
     ax.set_ylim(lo, hi + 0.06 * (len(result.tips) + 1) * (hi - lo))  # room for the marks
