@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import psutil
 import pytest
 from expected import PAPER_FIGURES
 
@@ -206,6 +207,12 @@ def test_kill_9_at_any_instant_leaves_one_whole_run(tmp_path):
     for name in (io.MARKER, "trajectory.npz", "fig15_gripper_force.png", PAPER_FIGURES[-1], last):
         code = _kill_when(heavy, out, name, deadline)
         assert code == -signal.SIGKILL, f"the run ended ({code}) before {name} was written"
+        # Its figures' worker processes end with it (they would hold the pool's pipes open).
+        workers = [
+            p for p in psutil.process_iter(["cmdline"]) if str(out) in (p.info["cmdline"] or [])
+        ]
+        _, alive = psutil.wait_procs(workers, timeout=30)
+        assert not alive, f"killed at {name}, its workers {alive} live on"
         # Killed before the exchange: the previous run, byte for byte.
         assert _snapshot(out) == previous, name
         assert _beside(out), "a killed run leaves its temporary directory"

@@ -520,6 +520,22 @@ def _draw(name: str) -> Path:
     return _save(figures(result)[name](result), directory / name)
 
 
+def _die_with_parent(parent: int) -> None:
+    """A worker of :func:`plot_all` ends with the process that started it.
+
+    Forked workers hold each other's ends of the pool's pipes, so a parent killed outright
+    (SIGKILL) would leave them waiting on the pipe for ever: Linux's ``PR_SET_PDEATHSIG``
+    has the kernel kill the worker when its parent dies (and a parent that died before
+    the call has already left it to another).
+    """
+    import ctypes
+    import signal
+
+    ctypes.CDLL(None).prctl(1, int(signal.SIGKILL))  # 1: PR_SET_PDEATHSIG
+    if os.getppid() != parent:
+        os._exit(0)
+
+
 def _workers(n_figures: int) -> int:
     """Worker processes for ``n_figures``: one per core this process may use, 1 without fork."""
     import multiprocessing
@@ -562,8 +578,9 @@ def plot_all(
         _JOB = (result, directory)
         try:
             with concurrent.futures.ProcessPoolExecutor(
-                workers, mp_context=multiprocessing.get_context("fork")
-            ) as pool:
+                workers, mp_context=multiprocessing.get_context("fork"),
+                initializer=_die_with_parent, initargs=(os.getpid(),),
+            ) as pool:  # fmt: skip
                 futures = {pool.submit(_draw, name): name for name in order}
                 for future in concurrent.futures.as_completed(futures):
                     done[futures[future]] = future.result()
