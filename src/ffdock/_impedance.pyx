@@ -551,28 +551,16 @@ cdef class ControlLoop:
 cdef class LoopKernel(ControlLoop):
     """The robot and its arms' impedance controllers (law ``"paper"``), one evaluation.
 
-    Built from the live views of a Pinocchio data (``data.M``, ``data.nle``, the
-    base's and the tips' translations), which Pinocchio overwrites in place.
-    :meth:`kinematics` reads the tips' Jacobians of a pass; :meth:`solve` then
-    gives the robot's and the arms' blocks of the state derivative.
+    :meth:`solve` gives the robot's and the arms' blocks of the state derivative after
+    :meth:`ControlLoop.kinematics`: the robot's rows eliminated through the mass matrix's
+    factor, then one ``(n_arms d)``-square system for the efforts.
 
     Parameters
     ----------
-    nv, nb : int
-        Robot velocity size and root (base) velocity size.
-    planar : bool
-        Planar root ``(x, y, phi)`` (else a prismatic one).
-    M, nle : array_like
-        Views of ``data.M`` (its upper triangle is read) and ``data.nle``.
-    base : array_like
-        View of the base's translation (``data.oMi[1].translation``).
-    tips : list of array_like
-        Views of the tips' translations (``data.oMf[f].translation``), in arm order.
+    nv, nb, planar, M, nle, base, tips
+        As :class:`ControlLoop`'s.
     arms : tuple of ImpedanceArm
         One per tip.
-
-    The mass matrix's factor, the tips' kinematics and the other parameters are
-    :class:`ControlLoop`'s.
     """
 
     def __init__(self, *, int nv, int nb, bint planar, M, nle, base, list tips, tuple arms):
