@@ -1,6 +1,6 @@
 """
 Two controllers on the paper's manoeuvre: the impedance controller and the transposed Jacobian
-=============================================================================================
+==============================================================================================
 
 The paper's controller (``[controller] law = "paper"``) is an impedance controller with a
 virtual foundation that yields along the grasp normal while the adaptive gain of Eqs 14-15
