@@ -75,6 +75,7 @@ cdef class ControlLoop:
     cdef readonly object tau          # generalised actuator force of the last solve, (nv,)
     cdef double[::1] _tau
     cdef int factor(self) except -1
+    cdef void configuration_rate(self, const double[::1] x, double[::1] dx) noexcept
     cdef int tip_positions(self) except -1
     cdef int kinematics(self, const double[::1] x, tuple jacobians) except -1
     cdef int solve(self, double t, const double[::1] x, const double* v_ref, const double* a_ref,

@@ -460,8 +460,23 @@ cdef class ControlLoop:
                 f"mass matrix not positive definite (LAPACK dpotrf info {info})")
         return 0
 
+    cdef void configuration_rate(self, const double[::1] x, double[::1] dx) noexcept:
+        """The configuration's rate into ``dx[:nv]``: the planar root's position turns its
+        base-frame velocity into the world, every other coordinate's rate is its velocity."""
+        cdef int j = 0, nv = self.nv
+        cdef double phi
+        if self.planar:
+            phi = x[2]
+            dx[0] = cos(phi) * x[nv] - sin(phi) * x[nv + 1]
+            dx[1] = sin(phi) * x[nv] + cos(phi) * x[nv + 1]
+            j = 2
+        while j < nv:
+            dx[j] = x[nv + j]
+            j += 1
+
     cdef int solve(self, double t, const double[::1] x, const double* v_ref, const double* a_ref,
                    const double* gammas, const double* forces, double[::1] dx) except -1:
+        # Each controller law solves its own loop; the base class holds what they share.
         raise NotImplementedError(f"{type(self).__name__} does not solve: use a controller law")
 
     cdef void energy(self, const double[::1] x, const double* v_ref, const double* gammas,
@@ -636,15 +651,7 @@ cdef class LoopKernel(ControlLoop):
             raise np.linalg.LinAlgError(f"singular closed-loop system (LAPACK dgesv info {info})")
         # The derivative: configuration rate, v_dot = a_0 - G nu, then per arm q_f_dot,
         # q_f_ddot and e; the generalised actuator force -S nu = J_theta^T (mu u).
-        if self.planar:
-            dx[0] = cos(phi) * x[nv] - sin(phi) * x[nv + 1]
-            dx[1] = sin(phi) * x[nv] + cos(phi) * x[nv + 1]
-            j = 2
-        else:
-            j = 0
-        while j < nv:
-            dx[j] = x[nv + j]
-            j += 1
+        self.configuration_rate(x, dx)
         for j in range(nv):
             s = B[j, 0]
             self._tau[j] = 0.0
@@ -816,7 +823,7 @@ cdef class TransposeLoop(ControlLoop):
         cdef int nv = self.nv, nb = self.nb, d = self.d, nj = self.nv - self.nb
         cdef int i, j, c, k, r, info = 0, one = 1
         cdef char lower = b"L"
-        cdef double s, phi = x[2] if self.planar else 0.0
+        cdef double s
         cdef double[::1, :] L = self.L, X = self.X
         cdef double[::1] b = self.b
         cdef TransposeArm arm
@@ -853,15 +860,7 @@ cdef class TransposeLoop(ControlLoop):
         dpotrs(&lower, &nv, &one, &L[0, 0], &nv, &b[0], &nv, &info)
         if info != 0:
             raise RuntimeError(f"LAPACK dpotrs info {info}")
-        if self.planar:
-            dx[0] = cos(phi) * x[nv] - sin(phi) * x[nv + 1]
-            dx[1] = sin(phi) * x[nv] + cos(phi) * x[nv + 1]
-            j = 2
-        else:
-            j = 0
-        while j < nv:
-            dx[j] = x[nv + j]
-            j += 1
+        self.configuration_rate(x, dx)
         for j in range(nv):
             dx[nv + j] = b[j]
         return 0
