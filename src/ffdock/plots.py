@@ -58,19 +58,21 @@ _ELEMENTS = {
     "reference": "tab:blue",  # a controller's reference port
     "measurement": "tab:red",  # and its measurement port
 }
-_KNOWN_ELEMENTS = frozenset(_ELEMENTS)
-#: Colours for the elements of a law ffdock does not know, in the order they first appear.
+#: Colours for the elements of a law ffdock does not know, in the order its books are declared.
 _MORE_ELEMENTS = ("tab:gray", "tab:green", "navy", "maroon", "teal", "darkkhaki")
 
 
-def _element_colour(element: str) -> str:
-    """An energy book's element's colour: :data:`_ELEMENTS`'s, else one of
-    :data:`_MORE_ELEMENTS` kept for that element name in every figure."""
-    if element not in _ELEMENTS:
-        _ELEMENTS[element] = _MORE_ELEMENTS[
-            sum(name not in _KNOWN_ELEMENTS for name in _ELEMENTS) % len(_MORE_ELEMENTS)
-        ]
-    return _ELEMENTS[element]
+def _element_colours(result) -> dict[str, str]:
+    """Each energy book's element's colour for ``result``'s parts: :data:`_ELEMENTS`'s, and
+    for an element it does not name one of :data:`_MORE_ELEMENTS`, in the order the parts
+    declare their books (so that every figure of the run gives it the same one)."""
+    from .result import arm_books
+
+    colours = dict(_ELEMENTS)
+    new = [b.part_of for b in arm_books(result.scenario) if b.part_of not in colours]
+    for i, element in enumerate(dict.fromkeys(new)):
+        colours[element] = _MORE_ELEMENTS[i % len(_MORE_ELEMENTS)]
+    return colours
 
 
 _BAND = {"color": "tab:green", "alpha": 0.15}
@@ -393,7 +395,7 @@ def _energy(result):
     )
     from .result import BODY_BOOKS, arm_books
 
-    e, t, tips = result.energy, result.t, result.tips
+    e, t, tips, colour = result.energy, result.t, result.tips, _element_colours(result)
     # What the parts declare (ffdock.books): the bodies' stored energies, then per arm every
     # stored and every dissipated book of its contact and its controller.
     stored = [(b.name, b.part_of, f"{b.label} kinetic", 0) for b in BODY_BOOKS]
@@ -406,7 +408,7 @@ def _energy(result):
                        for b in books if b.kind == "dissipated"]  # fmt: skip
     layers = stored_ax.stackplot(
         t, *(e[name] for name, *_ in stored), labels=[label for _, _, label, _ in stored],
-        colors=[_element_colour(element) for _, element, _, _ in stored], alpha=0.85,
+        colors=[colour[element] for _, element, _, _ in stored], alpha=0.85,
     )  # fmt: skip
     for layer, (name, _, _, k) in zip(layers, stored, strict=True):
         if k % 2 and name not in ("T_robot", "T_object"):
@@ -415,7 +417,7 @@ def _energy(result):
     stored_ax.set(ylabel="stored energy (J)", title="Energy stored by each element (stacked)")
     _legend_right(stored_ax, ncols=1)
     for name, element, label, k in dissipated:
-        dissipated_ax.plot(t, e[name], **_in_colour(k, _element_colour(element)), label=label)
+        dissipated_ax.plot(t, e[name], **_in_colour(k, colour[element]), label=label)
     dissipated_ax.set(
         ylabel="dissipated since t = 0 (J)", title="Energy dissipated by each element"
     )
@@ -448,13 +450,13 @@ def _power(result):
 
     # The ports the parts declare: each book drawn among them (ffdock.books.Book.port) and each
     # contact's port powers.
-    books = arm_books(result.scenario)
+    books, colour = arm_books(result.scenario), _element_colours(result)
     ports = [(b.power, b.part_of, b.label) for b in books if b.port]
     ports += [(name, "contact", "into the contact") for name, _ in result.scenario.contact.POWERS]
     for k, tip in enumerate(result.tips):
         for name, element, label in ports:
             ax.plot(result.t, result.power[f"{name}_{tip}"],
-                    **_in_colour(k, _element_colour(element)), label=f"{label}, {tip}")  # fmt: skip
+                    **_in_colour(k, colour[element]), label=f"{label}, {tip}")  # fmt: skip
     _t0_line(ax, result)
     lo, hi = ax.get_ylim()
     ax.set_ylim(lo, hi + 0.06 * (len(result.tips) + 1) * (hi - lo))  # room for the marks
