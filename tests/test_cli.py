@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 from expected import PAPER_CSV_HEADER, PAPER_FIGURES
+from terminal import read_until
 
 from ffdock import cli
 
@@ -277,9 +278,7 @@ def test_quiet_and_not_a_terminal_write_nothing_on_stderr(tmp_path, capfd):
 def test_progress_covers_the_whole_job_on_a_terminal(tmp_path):
     # stderr on a pseudo-terminal: the simulation's bar, then the writing's, to the last figure
     # and the replay. Read until the end of file, every wait bounded (select), nothing sleeps.
-    import errno
     import pty
-    import select
     import termios
     import time
 
@@ -294,20 +293,9 @@ def test_progress_covers_the_whole_job_on_a_terminal(tmp_path):
         )  # fmt: skip
     finally:
         os.close(slave)
-    chunks, deadline = [], time.monotonic() + 300
+    deadline = time.monotonic() + 300
     try:
-        while time.monotonic() < deadline:
-            if not select.select([master], [], [], deadline - time.monotonic())[0]:
-                continue
-            try:
-                data = os.read(master, 65536)
-            except OSError as exc:
-                if exc.errno != errno.EIO:
-                    raise
-                data = b""
-            if not data:
-                break
-            chunks.append(data.decode("utf-8", errors="replace"))
+        err, _ = read_until(master, deadline)  # to the end of file: every process closed it
         proc.wait(timeout=max(deadline - time.monotonic(), 1))
         stdout = proc.stdout.read().decode()
     finally:
@@ -316,7 +304,6 @@ def test_progress_covers_the_whole_job_on_a_terminal(tmp_path):
             proc.wait()
         proc.stdout.close()
         os.close(master)
-    err = "".join(chunks)
     assert proc.returncode == 0, err
     assert "2.750/2.75 s" in err  # the simulation's bar, to its end
     for name in ("trajectory.npz", *PAPER_FIGURES):

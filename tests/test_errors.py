@@ -22,6 +22,7 @@ import pytest
 from expected import PAPER_CSV_HEADER
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
+from terminal import read_until
 
 import ffdock
 from ffdock import cli
@@ -615,35 +616,6 @@ def _check_outputs_complete(out: Path) -> list[str]:
 BAR_PROGRESS = re.compile(r"(\d+\.\d{3})/\d+\.\d{2} s \[")
 
 
-def _read_until(fd: int, deadline: float, done=lambda text: False) -> tuple[str, bool]:
-    """Read ``fd`` (a pty's master side) until ``done(text)`` or end of file, by ``deadline``.
-
-    Every wait is a select on ``fd`` bounded by the deadline (time.monotonic()); nothing
-    sleeps. Returns the text read and whether the end of file was reached.
-    """
-    import errno
-    import select
-
-    chunks = []
-    while True:
-        remaining = deadline - time.monotonic()
-        if remaining <= 0:
-            pytest.fail(f"deadline passed; the terminal showed: {''.join(chunks)[-500:]!r}")
-        if not select.select([fd], [], [], remaining)[0]:
-            continue
-        try:
-            data = os.read(fd, 65536)
-        except OSError as exc:  # Linux: EIO once every process has closed the terminal
-            if exc.errno != errno.EIO:
-                raise
-            data = b""
-        if not data:
-            return "".join(chunks), True
-        chunks.append(data.decode("utf-8", errors="replace"))
-        if done("".join(chunks)):
-            return "".join(chunks), False
-
-
 def test_sigint_during_the_run_exits_130_without_traceback_or_partial_files(tmp_path):
     # `ffdock dock` in a subprocess with its stderr on a pseudo-terminal, so the CLI's
     # progress bar (tqdm, disable=None: on for a TTY) is drawn as a user would see it. With
@@ -674,10 +646,10 @@ def test_sigint_during_the_run_exits_130_without_traceback_or_partial_files(tmp_
         os.close(slave)
     try:
         deadline = time.monotonic() + 120
-        before, eof = _read_until(master, deadline, docking)
+        before, eof = read_until(master, deadline, docking)
         assert not eof, f"the run ended before the bar showed it docking: {before!r}"
         proc.send_signal(signal.SIGINT)
-        after, _ = _read_until(master, deadline)
+        after, _ = read_until(master, deadline)
         proc.wait(timeout=max(deadline - time.monotonic(), 0.1))
         stdout = proc.stdout.read().decode()
     finally:
