@@ -104,7 +104,7 @@ class ControlParams:
 
     def arm_states(self, d: int) -> tuple[str, ...]:
         """The names of one arm's states in a task of dimension ``d``."""
-        raise NotImplementedError
+        raise NotImplementedError(f"{type(self).__name__}: a controller law names its states")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

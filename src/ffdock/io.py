@@ -149,24 +149,19 @@ def check_owned(directory: str | Path, where: str = "--out") -> None:
         raise InputError(where, f"{show(str(directory))} is not usable ({exc})", accepted) from None
     if not names:
         return
+
+    def holds(found: list[str]) -> str:
+        more = f" and {len(found) - 1} more" if len(found) > 1 else ""
+        return f"{directory} holds {show(found[0])}{more}"
+
     listed = _marked(directory)
     if listed is None:
         raise InputError(
-            where,
-            f"{directory} holds {show(names[0])}"
-            + (f" and {len(names) - 1} more" if len(names) > 1 else "")
-            + " and no .ffdock marker: ffdock did not write it",
-            accepted,
+            where, holds(names) + " and no .ffdock marker: ffdock did not write it", accepted
         )
     foreign = [n for n in names if n != MARKER and n not in listed]
     if foreign:
-        raise InputError(
-            where,
-            f"{directory} holds {show(foreign[0])}"
-            + (f" and {len(foreign) - 1} more" if len(foreign) > 1 else "")
-            + ", which ffdock did not write",
-            accepted,
-        )
+        raise InputError(where, holds(foreign) + ", which ffdock did not write", accepted)
 
 
 # --------------------------------------------------------------------------- the exchange
