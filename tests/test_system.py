@@ -639,7 +639,7 @@ def test_the_kernel_checks_sizes_before_its_unchecked_loops():
     jac = tuple(np.zeros((6, nv)) for _ in range(4))
     with pytest.raises(ValueError, match=f"x has {x.size - 1} entries and mode"):
         system.kernel.rhs(0.0, x[:-1], mode, jac)
-    with pytest.raises(ValueError, match=rf"or 6 x {nv - 1}, expected \(>= 2\) x {nv}"):
+    with pytest.raises(ValueError, match=rf"a Jacobian is 6 x {nv - 1}, expected \(>= 2\) x {nv}"):
         system.kernel.rhs(0.0, x, mode, (*jac[:3], np.zeros((6, nv - 1))))
     with pytest.raises(ValueError, match="mode 4, expected 56 and 5"):
         system.kernel.rhs(0.0, x, mode[:-1], jac)

@@ -69,6 +69,9 @@ cdef class ControlLoop:
     cdef const double[:, :] M
     cdef const double[:] nle, base
     cdef list tips
+    cdef list _tip_views              # the tips' memoryviews, acquired once
+    cdef const double** _tip_at       # where each tip's translation lies, and its stride
+    cdef Py_ssize_t* _tip_step
     cdef double[::1] alphas           # per arm, the weight of the base's columns in A_m (Eq 1)
     cdef double[:, ::1] J             # the tips' Jacobian rows, (n_arms d, nv)
     cdef double[:, ::1] Jd            # their time variation

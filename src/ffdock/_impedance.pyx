@@ -44,9 +44,14 @@ diagonal ``M_F`` rows by hand, which leaves one ``(n_arms d)``-square system:
 
 (``nv^3 / 3`` flops for the factorisation rather than ``2 (nv + n_arms (nf + d))^3 / 3``
 for the whole system by LU). LAPACK is SciPy's (``scipy.linalg.cython_lapack``),
-column-major; Pinocchio's matrices are read through strided memoryviews.
+column-major. Pinocchio's live views (``M``, ``nle``, the base's and the tips' translations)
+are read through memoryviews acquired once; the tips' Jacobians, new arrays at every pass,
+through the buffer protocol (:func:`_copy_rows`), which costs a tenth of a memoryview's
+acquisition.
 """
 
+from cpython.buffer cimport PyBUF_RECORDS_RO, PyBuffer_Release, PyObject_GetBuffer
+from cpython.mem cimport PyMem_Free, PyMem_Malloc
 from libc.math cimport cos, sin, tanh
 from scipy.linalg.cython_lapack cimport dgesv, dpotrf, dpotrs
 
@@ -407,6 +412,37 @@ cdef class ImpedanceArm:
 # --------------------------------------------------------------------------- the closed loop
 
 
+cdef int _copy_rows(object a, int rows, int cols, double* dest, int dest_stride) except -1:
+    """Copy the first ``rows`` rows of the 2-D float64 array ``a`` (at least ``rows`` x exactly
+    ``cols``, any strides: Pinocchio's are column-major) into ``dest`` (row ``r`` at
+    ``dest + r dest_stride``), through the buffer protocol."""
+    cdef Py_buffer view
+    cdef int r, j
+    cdef const char* f
+    cdef const char* base
+    PyObject_GetBuffer(a, &view, PyBUF_RECORDS_RO)
+    try:
+        f = view.format
+        if f[0] in b"@=<":
+            f += 1
+        if view.ndim != 2:
+            raise ValueError(f"LoopKernel: a Jacobian has {view.ndim} dimensions, expected 2")
+        if view.itemsize != 8 or f[0] != b"d" or f[1] != 0:
+            raise ValueError(f"LoopKernel: a Jacobian's entries are {view.format.decode()!r}, "
+                             "expected float64 ('d')")
+        if view.shape[0] < rows or view.shape[1] != cols:
+            raise ValueError(f"LoopKernel: a Jacobian is {view.shape[0]} x {view.shape[1]}, "
+                             f"expected (>= {rows}) x {cols}")
+        base = <const char*>view.buf
+        for r in range(rows):
+            for j in range(cols):
+                dest[r * dest_stride + j] = (<const double*>(
+                    base + r * view.strides[0] + j * view.strides[1]))[0]
+    finally:
+        PyBuffer_Release(&view)
+    return 0
+
+
 cdef class ControlLoop:
     """The robot and its arms' controllers, one evaluation after a Pinocchio pass.
 
@@ -446,6 +482,17 @@ cdef class ControlLoop:
         self.M, self.nle, self.base, self.tips, self.arms = M, nle, base, tips, arms
         if not arms or len(tips) != len(arms) or len(alphas) != len(arms):
             raise ValueError(f"{name}: expected one tip and one alpha per arm, at least one arm")
+        cdef const double[:] p
+        cdef int k
+        self._tip_views = []  # each tip's view acquired once; Pinocchio writes in place
+        self._tip_at = <const double**>PyMem_Malloc(len(tips) * sizeof(double*))
+        self._tip_step = <Py_ssize_t*>PyMem_Malloc(len(tips) * sizeof(Py_ssize_t))
+        if self._tip_at == NULL or self._tip_step == NULL:
+            raise MemoryError()
+        for k, tip in enumerate(tips):
+            p = tip
+            self._tip_views.append(p)
+            self._tip_at[k], self._tip_step[k] = &p[0], p.strides[0] // sizeof(double)
         self.d = arms[0].d
         if any(a.d != self.d for a in arms):
             raise ValueError(f"{name}: every arm must have the same task dimension")
@@ -466,6 +513,10 @@ cdef class ControlLoop:
         self.tau = np.zeros(nv)
         self._tau = self.tau
         self.tau_ext = np.zeros(nv)
+
+    def __dealloc__(self):
+        PyMem_Free(self._tip_at)
+        PyMem_Free(self._tip_step)
 
     cdef int factor(self) except -1:
         """The Cholesky factor of the mass matrix into ``L`` (lower, column-major)."""
@@ -512,12 +563,10 @@ cdef class ControlLoop:
 
     cdef int tip_positions(self) except -1:
         """Copy the tips' positions from Pinocchio's data into ``pos``."""
-        cdef const double[:] p
         cdef int k, r
         for k in range(self.n_arms):
-            p = self.tips[k]
             for r in range(self.d):
-                self.pos[self.d * k + r] = p[r]
+                self.pos[self.d * k + r] = self._tip_at[k][r * self._tip_step[k]]
         return 0
 
     cdef int kinematics(self, const double[::1] x, tuple jacobians) except -1:
@@ -528,9 +577,7 @@ cdef class ControlLoop:
         (``n_arms`` Jacobians: an observation, no solve follows), ``A_m_dot v`` is zero.
         """
         cdef int nv = self.nv, nb = self.nb, d = self.d, k, r, i, j
-        cdef const double[:, :] Jk
-        cdef const double[:, :] dJk
-        cdef double s, sb, sd, sdb, vj, g1
+        cdef double s, sb, sd, sdb, vj, g1, Jij, dJij
         cdef bint rates = len(jacobians) == 2 * self.n_arms
         if x.shape[0] < 2 * nv or not (rates or len(jacobians) == self.n_arms):
             raise ValueError(f"LoopKernel: x has {x.shape[0]} entries (expected >= {2 * nv}) "
@@ -538,27 +585,25 @@ cdef class ControlLoop:
                              f"{self.n_arms} without their time variations)")
         self.tip_positions()
         for k in range(self.n_arms):
-            Jk = jacobians[k]
-            dJk = jacobians[self.n_arms + k] if rates else Jk
-            if (Jk.shape[0] < d or Jk.shape[1] != nv or dJk.shape[0] < d
-                    or dJk.shape[1] != nv):
-                raise ValueError(f"LoopKernel: a Jacobian is {Jk.shape[0]} x {Jk.shape[1]} or "
-                                 f"{dJk.shape[0]} x {dJk.shape[1]}, expected (>= {d}) x {nv}")
+            _copy_rows(jacobians[k], d, nv, &self.J[d * k, 0], nv)
+            if rates:
+                _copy_rows(jacobians[self.n_arms + k], d, nv, &self.Jd[d * k, 0], nv)
             g1 = 1.0 - self.alphas[k]
             for r in range(d):
                 i = d * k + r
                 s = sb = sd = sdb = 0.0
                 for j in range(nv):
                     vj = x[nv + j]
-                    self.J[i, j] = Jk[r, j]
-                    self.Jd[i, j] = dJk[r, j] if rates else 0.0
-                    s += Jk[r, j] * vj
+                    Jij = self.J[i, j]
+                    dJij = self.Jd[i, j] if rates else 0.0
+                    self.Jd[i, j] = dJij
+                    s += Jij * vj
                     if rates:
-                        sd += dJk[r, j] * vj
+                        sd += dJij * vj
                     if j < nb:
-                        sb += Jk[r, j] * vj
+                        sb += Jij * vj
                         if rates:
-                            sdb += dJk[r, j] * vj
+                            sdb += dJij * vj
                 self.vel[i], self.vel_base[i] = s, sb
                 self.Am_v[i], self.Am_dv[i] = s - g1 * sb, sd - g1 * sdb
         return 0

@@ -774,13 +774,18 @@ cdef inline int _run(tuple blocks, int stage, Evaluation ev) except -1:
     return 0
 
 
+cdef enum:
+    RING = 4        # how many right-hand sides' guards DockingKernel keeps (recent_guards)
+
+
 cdef class DockingKernel:
     """The docking system's blocks, run in their stages (module docstring).
 
     Built with the sizes of the system's layout; :meth:`assemble` then takes the blocks,
-    bound to :attr:`signals`, in each stage's order. ``robot`` is the block that takes the
-    robot's Pinocchio pass. After :meth:`rhs`, :meth:`observe` or :meth:`series`,
-    :attr:`guards`, :attr:`outputs` and :attr:`signals` hold the values at that state.
+    bound to :attr:`signals`, in each stage's order, and :meth:`bind_pass` the robot's
+    Pinocchio pass. ``robot`` is the block that takes the robot's Pinocchio pass. After
+    :meth:`rhs`, :meth:`evaluate`, :meth:`observe` or :meth:`series`, :attr:`guards`,
+    :attr:`outputs` and :attr:`signals` hold the values at that state.
     """
 
     cdef readonly Evaluation ev
@@ -788,6 +793,17 @@ cdef class DockingKernel:
     cdef tuple publishing, evaluating, accounting
     cdef readonly int size, n_mode
     cdef readonly object guards, outputs, signals
+    cdef public long long nfev
+    # The robot's Pinocchio pass (bind_pass): calls that read _q and _v
+    cdef tuple _dynamics, _jacobians, _observation, _observed
+    cdef object _kinetic
+    cdef double[::1] _q, _v
+    cdef const double[::1] _hg, _com
+    # The guards of the last RING right-hand sides (recent_guards): the states by identity
+    cdef list _ring_x, _ring_mode
+    cdef double _ring_t[RING]
+    cdef double[:, ::1] _ring_g
+    cdef int _ring_next
 
     def __init__(self, *, int size, int n_mode, int n_signal, int n_guard, int n_output):
         self.size, self.n_mode = size, n_mode
@@ -795,6 +811,9 @@ cdef class DockingKernel:
         self.signals = np.asarray(self.ev.signals)
         self.guards, self.outputs = np.asarray(self.ev.guards), np.asarray(self.ev.outputs)
         self.publishing = self.evaluating = self.accounting = ()
+        self._ring_x, self._ring_mode = [None] * RING, [None] * RING
+        self._ring_g = np.zeros((RING, n_guard))
+        self._ring_next = 0
 
     def assemble(self, RobotBlock robot, tuple publish, tuple evaluate, tuple account):
         """The blocks of each stage, in order (every one bound: :meth:`Block.bind`)."""
@@ -804,6 +823,30 @@ cdef class DockingKernel:
             raise ValueError("DockingKernel: the robot's block lies outside the state")
         self.robot = robot
         self.publishing, self.evaluating, self.accounting = publish, evaluate, account
+
+    def bind_pass(self, q, v, tuple dynamics, tuple jacobians, tuple observation,
+                  tuple observed, kinetic, hg, com):
+        """The robot's Pinocchio pass (:class:`ffdock.dynamics.RobotPass`), as calls that take
+        no argument and read the arrays ``q`` (nq,) and ``v`` (nv,), which the kernel fills
+        from a state first.
+
+        For :meth:`evaluate`: the ``dynamics`` calls, then the ``jacobians`` (each returns
+        one of :meth:`rhs`'s ``jacobians``). For :meth:`series`: the ``observation`` calls,
+        ``kinetic()`` (returns the robot's kinetic energy), then the ``observed`` (each
+        returns a tip's Jacobian); the centroidal momentum and the centre of mass are then in
+        the live views ``hg`` (6,) and ``com`` (3,).
+        """
+        cdef int nv = self.robot.loop.nv
+        self._q, self._v, self._hg, self._com = q, v, hg, com
+        if (self._q.shape[0] != nv + 1 or self._v.shape[0] != nv or self._hg.shape[0] != 6
+                or self._com.shape[0] != 3):
+            raise ValueError(f"DockingKernel.bind_pass: q, v, hg and com must have {nv + 1}, "
+                             f"{nv}, 6 and 3 entries")
+        for call in (*dynamics, *jacobians, *observation, *observed, kinetic):
+            if not callable(call):
+                raise TypeError("DockingKernel.bind_pass: every call must be callable")
+        self._dynamics, self._jacobians = dynamics, jacobians
+        self._observation, self._observed, self._kinetic = observation, observed, kinetic
 
     @property
     def stages(self):
@@ -818,6 +861,20 @@ cdef class DockingKernel:
         if x.shape[0] < nv or q.shape[0] != nv + 1:
             raise ValueError(f"DockingKernel.configuration: q must have {nv + 1} entries")
         self.robot.configuration(x, q)
+
+    cdef void _at(self, const double[::1] x) noexcept:
+        """The bound pass's ``q`` and ``v`` of the state ``x`` (checked: its size)."""
+        cdef int j, nv = self.robot.loop.nv
+        self.robot.configuration(x, self._q)
+        for j in range(nv):
+            self._v[j] = x[nv + j]
+
+    cdef tuple _pass_at(self, const double[::1] x):
+        """The bound dynamics pass at ``x``: its Jacobians, as :meth:`rhs` takes them."""
+        self._at(x)
+        for call in self._dynamics:
+            call()
+        return tuple([get() for get in self._jacobians])
 
     cdef int _check(self, const double[::1] x, const int[::1] mode) except -1:
         if x.shape[0] != self.size or mode.shape[0] != self.n_mode:
@@ -836,13 +893,8 @@ cdef class DockingKernel:
             _run(self.accounting, 2, ev)
         return 0
 
-    def rhs(self, double t, const double[::1] x, const int[::1] mode, tuple jacobians):
-        """The state's time derivative (a new array) in ``mode``, its energy books included.
-
-        ``jacobians``: the tips' Jacobians, then their time variations, (6, nv) each,
-        LOCAL_WORLD_ALIGNED, from the Pinocchio pass at ``x`` (``computeAllTerms`` and
-        the frames' placements).
-        """
+    cdef object _rates(self, double t, const double[::1] x, const int[::1] mode,
+                       tuple jacobians):
         cdef int i
         self._check(x, mode)
         dx = np.zeros(self.size)
@@ -854,6 +906,45 @@ cdef class DockingKernel:
                 raise FloatingPointError(f"non-finite state derivative (entry {i})")
         return dx
 
+    def rhs(self, double t, const double[::1] x, const int[::1] mode, tuple jacobians):
+        """The state's time derivative (a new array) in ``mode``, its energy books included.
+
+        ``jacobians``: the tips' Jacobians, then their time variations, (6, nv) each,
+        LOCAL_WORLD_ALIGNED, from the Pinocchio pass at ``x`` (``computeAllTerms`` and
+        the frames' placements).
+        """
+        return self._rates(t, x, mode, jacobians)
+
+    cdef object _state_rate(self, double t, object x, object mode, const int[::1] mode_view):
+        cdef const double[::1] xv = x
+        cdef int i = self._ring_next, j
+        self.nfev += 1
+        self._check(xv, mode_view)
+        dx = self._rates(t, xv, mode_view, self._pass_at(xv))
+        self._ring_x[i], self._ring_mode[i], self._ring_t[i] = x, mode, t
+        for j in range(self._ring_g.shape[1]):
+            self._ring_g[i, j] = self.ev.guards[j]
+        self._ring_next = (i + 1) % RING
+        return dx
+
+    def evaluate(self, double t, x, mode):
+        """:meth:`rhs` at ``(t, x)`` in ``mode`` with the bound pass at ``x`` (:meth:`bind_pass`),
+        counted in :attr:`nfev`; the guards it leaves are kept for :meth:`recent_guards`."""
+        return self._state_rate(t, x, mode, mode)
+
+    def in_mode(self, mode):
+        """:meth:`evaluate` in ``mode`` as ``fun(t, x)``, a solver's right-hand side."""
+        return ModeRhs(self, mode)
+
+    def recent_guards(self, double t, x, mode):
+        """The guard values (a copy) that :meth:`evaluate` left at ``t`` on the array ``x``
+        (by identity) in the array ``mode`` (by identity), among the last four; None if none."""
+        cdef int i
+        for i in range(RING):
+            if self._ring_x[i] is x and self._ring_t[i] == t and self._ring_mode[i] is mode:
+                return np.array(self._ring_g[i])
+        return None
+
     def observe(self, double t, const double[::1] x, const int[::1] mode,
                 const double[:, :] tip_vel):
         """Only the guards and the outputs at ``(t, x)``, from the tips' velocities
@@ -864,32 +955,25 @@ cdef class DockingKernel:
         self._evaluate(t, x, mode, GUARDS, tip_vel)
 
     def series(self, const double[::1] t, const double[:, ::1] X, const int[:, ::1] modes,
-               observation, q, v, const double[::1] hg, const double[::1] com,
                double[:, ::1] centroidal, double[::1] kinetic, double[:, ::1] signals,
                double[:, ::1] guards, double[:, ::1] outputs):
         """Every signal, guard and output at the samples ``(t, X)`` (N,), (N, size) in
         ``modes`` (N, n_mode), without the closed loop's solve: one compiled pass.
 
-        Per sample it writes the robot's Pinocchio ``q`` and ``v`` into the arrays ``q`` and
-        ``v`` and calls ``observation(q, v)``, the Pinocchio pass of an observation
-        (:meth:`ffdock.dynamics.RobotPass.observation`), which returns the tips' Jacobians
-        and the robot's kinetic energy and leaves the centroidal momentum and the centre of
-        mass in the live views ``hg`` (6,) and ``com`` (3,). Writes ``centroidal`` (N, 9)
-        (``hg`` then ``com``), ``kinetic`` (N,), the signals, the guards and every part's
-        outputs, the controllers' stored energies included (functions of the state).
+        Per sample it runs the bound pass of observation (:meth:`bind_pass`). Writes
+        ``centroidal`` (N, 9) (``hg`` then ``com``), ``kinetic`` (N,), the signals, the
+        guards and every part's outputs, the controllers' stored energies included
+        (functions of the state).
         """
-        cdef int i, j, n = t.shape[0], nv = self.robot.loop.nv
+        cdef int i, j, n = t.shape[0]
         cdef const double[::1] x
-        cdef double[::1] qm = q
-        cdef double[::1] vm = v
         cdef Evaluation ev = self.ev
         if (X.shape[0] != n or modes.shape[0] != n or centroidal.shape[0] != n
                 or kinetic.shape[0] != n or signals.shape[0] != n or guards.shape[0] != n
                 or outputs.shape[0] != n):
             raise ValueError(f"DockingKernel.series: every array must have {n} samples")
         if (X.shape[1] != self.size or modes.shape[1] != self.n_mode
-                or qm.shape[0] != nv + 1 or vm.shape[0] != nv or hg.shape[0] != 6
-                or com.shape[0] != 3 or centroidal.shape[1] != 9
+                or centroidal.shape[1] != 9
                 or signals.shape[1] != ev.signals.shape[0]
                 or guards.shape[1] != ev.guards.shape[0]
                 or outputs.shape[1] != ev.outputs.shape[0]):
@@ -897,31 +981,31 @@ cdef class DockingKernel:
                              "the system's layout")
         for i in range(n):
             x = X[i]
-            self.robot.configuration(x, qm)
-            for j in range(nv):
-                vm[j] = x[nv + j]
-            jacobians, kinetic[i] = observation(q, v)
-            self._evaluate(t[i], x, modes[i], SAMPLE, jacobians)
+            self._at(x)
+            for call in self._observation:
+                call()
+            kinetic[i] = self._kinetic()
+            self._evaluate(t[i], x, modes[i], SAMPLE, tuple([get() for get in self._observed]))
             for j in range(6):
-                centroidal[i, j] = hg[j]
+                centroidal[i, j] = self._hg[j]
             for j in range(3):
-                centroidal[i, 6 + j] = com[j]
+                centroidal[i, 6 + j] = self._com[j]
             signals[i, :] = ev.signals
             guards[i, :] = ev.guards
             outputs[i, :] = ev.outputs
 
-    def jacobian(self, double t, const double[::1] x, const int[::1] mode, object robot_pass,
-                 int n_robot, columns, double[:, ::1] out):
+    def jacobian(self, double t, const double[::1] x, const int[::1] mode, int n_robot,
+                 columns, double[:, ::1] out):
         """Forward differences of :meth:`rhs` at ``(t, x)`` in ``mode``: ``out[i, j]`` (size,
         size) is ``d rhs_i / d x_j`` for ``j`` in ``columns``, zero elsewhere (the states no
         derivative reads); returns ``rhs`` at ``x``.
 
-        ``robot_pass(x)`` runs the Pinocchio pass at the robot's part of a state and returns
-        :meth:`rhs`'s ``jacobians``. Only the first ``n_robot`` states (the robot's ``q`` and
-        ``v``) enter it: their columns re-run it at the perturbed state, every other column
-        reuses the pass at ``x``, so they are taken first. Column ``j`` steps
-        ``h = sqrt(eps) max(1, |x_j|)`` (rounded to a representable step): truncation and
-        round-off both about ``sqrt(eps)`` relative. The pass is left at a perturbed state.
+        Only the first ``n_robot`` states (the robot's ``q`` and ``v``) enter the bound
+        Pinocchio pass (:meth:`bind_pass`): their columns re-run it at the perturbed state,
+        every other column reuses the pass at ``x``, so they are taken first. Column ``j``
+        steps ``h = sqrt(eps) max(1, |x_j|)`` (rounded to a representable step): truncation
+        and round-off both about ``sqrt(eps)`` relative. The pass is left at a perturbed
+        state. Not counted in :attr:`nfev`.
         """
         cdef int i, j, n = self.size
         cdef int[::1] cols = np.ascontiguousarray(columns, dtype=np.intc).reshape(-1)
@@ -933,19 +1017,33 @@ cdef class DockingKernel:
             raise ValueError(f"DockingKernel.jacobian: out must be {n} x {n}")
         if cols.shape[0] and (np.min(cols) < 0 or np.max(cols) >= n):
             raise ValueError(f"DockingKernel.jacobian: columns must be in [0, {n - 1}]")
-        x_array = np.asarray(x)
-        base = robot_pass(x_array)
-        fx = self.rhs(t, x, mode, base)
+        base = self._pass_at(x)
+        fx = self._rates(t, x, mode, base)
         f0 = fx
-        xp_array = np.array(x_array, dtype=float)
+        xp_array = np.array(x, dtype=float)
         xp = xp_array
         out[:, :] = 0.0
         for j in sorted(cols, key=lambda c: c < n_robot):
             h = eps_root * max(1.0, abs(x[j]))
             xp[j] = x[j] + h
             h = xp[j] - x[j]
-            f = self.rhs(t, xp, mode, robot_pass(xp_array) if j < n_robot else base)
+            f = self._rates(t, xp, mode, self._pass_at(xp) if j < n_robot else base)
             for i in range(n):
                 out[i, j] = (f[i] - f0[i]) / h
             xp[j] = x[j]
         return fx
+
+
+cdef class ModeRhs:
+    """:meth:`DockingKernel.evaluate` in one mode, as ``fun(t, x)`` (a solver's right-hand
+    side); the mode's array is read where the call is made, so it must not change size."""
+
+    cdef DockingKernel kernel
+    cdef readonly object mode
+    cdef const int[::1] _mode
+
+    def __init__(self, DockingKernel kernel, mode):
+        self.kernel, self.mode, self._mode = kernel, mode, mode
+
+    def __call__(self, double t, x):
+        return self.kernel._state_rate(t, x, self.mode, self._mode)

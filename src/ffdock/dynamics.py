@@ -519,15 +519,34 @@ class RobotPass:
         model = robot.model
         self.robot, self.data = robot, model.createData()
         data = self.data
-        self._jacobians = tuple(
+        self.q, self.v = np.zeros(model.nq), np.zeros(model.nv)
+        """The configuration and velocity the pass runs at: every call below reads them."""
+        q, v = self.q, self.v
+        self.dynamics_calls = (
+            partial(pin.computeAllTerms, model, data, q, v),
+            partial(pin.updateFramePlacements, model, data),
+        )
+        """The pass of :meth:`dynamics`, as calls of no argument (the compiled kernel runs
+        them: :meth:`ffdock._system.DockingKernel.bind_pass`)."""
+        self.jacobians = tuple(
             partial(get, model, data, f, _LWA)
             for get in (pin.getFrameJacobian, pin.getFrameJacobianTimeVariation)
             for f in robot.tip_frames
         )
+        """Calls that return the tips' Jacobians, then their time variations, after it."""
+        self.observation_calls = (
+            partial(pin.computeCentroidalMomentum, model, data, q, v),
+            partial(pin.computeJointJacobians, model, data),
+            partial(pin.updateFramePlacements, model, data),
+        )
+        """The pass of :meth:`observation`, as calls of no argument."""
+        self.kinetic_energy = partial(pin.computeKineticEnergy, model, data)
+        """After it, a call that returns the robot's kinetic energy ``v^T M v / 2`` (J)."""
+        self.frame_jacobians = self.jacobians[: len(robot.tip_frames)]
+        """After it, calls that return the tips' Jacobians."""
         self._velocities = tuple(
             partial(pin.getFrameVelocity, model, data, f, _LWA) for f in robot.tip_frames
         )
-        self._frame_jacobians = self._jacobians[: len(robot.tip_frames)]
         self.M, self.nle = data.M, data.nle
         """Views of the mass matrix (its upper triangle is Pinocchio's) and of ``h(q, v)``."""
         self.base = data.oMi[1].translation
@@ -539,29 +558,30 @@ class RobotPass:
         world axes) and of the centre of mass, world."""
 
     def dynamics(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Pass at ``(q, v)``; the tips' Jacobians, then their time variations, (6, nv) each.
+        """Pass at ``(q, v)`` (:attr:`dynamics_calls`: ``computeAllTerms`` and the frames'
+        placements); the tips' Jacobians, then their time variations, (6, nv) each.
 
         LOCAL_WORLD_ALIGNED (linear rows first), with respect to Pinocchio's ``v``.
         """
-        model, data = self.robot.model, self.data
-        pin.computeAllTerms(model, data, q, v)
-        pin.updateFramePlacements(model, data)
-        return tuple(get() for get in self._jacobians)
+        self.q[:], self.v[:] = q, v
+        for call in self.dynamics_calls:
+            call()
+        return tuple(get() for get in self.jacobians)
 
     def observation(self, q: np.ndarray, v: np.ndarray) -> tuple[tuple[np.ndarray, ...], float]:
-        """Pass at ``(q, v)`` for what is observed there, without the dynamics: the forward
-        kinematics, the centroidal momentum and the centre of mass (left in :attr:`hg` and
-        :attr:`com`), the kinetic energy, the joints' Jacobians and the frames' placements.
+        """Pass at ``(q, v)`` for what is observed there, without the dynamics
+        (:attr:`observation_calls`): the forward kinematics, the centroidal momentum and the
+        centre of mass (left in :attr:`hg` and :attr:`com`), the joints' Jacobians and the
+        frames' placements.
 
         Returns the tips' Jacobians (6, nv) each, LOCAL_WORLD_ALIGNED, and the robot's kinetic
         energy ``v^T M v / 2`` (J).
         """
-        model, data = self.robot.model, self.data
-        pin.computeCentroidalMomentum(model, data, q, v)
-        kinetic = pin.computeKineticEnergy(model, data)
-        pin.computeJointJacobians(model, data)
-        pin.updateFramePlacements(model, data)
-        return tuple(get() for get in self._frame_jacobians), kinetic
+        self.q[:], self.v[:] = q, v
+        for call in self.observation_calls:
+            call()
+        kinetic = self.kinetic_energy()
+        return tuple(get() for get in self.frame_jacobians), kinetic
 
     def kinematics(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Forward kinematics, centre of mass and momentum at ``(q, v)``, and the tips' placements.

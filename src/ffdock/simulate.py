@@ -194,8 +194,9 @@ def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress, rea
     if sv.method not in _IMPLICIT:
         # The explicit methods evaluate on arrays they made (C-contiguous), and the rhs returns
         # a new float array: scipy's wrappers around it (its nfev count, ``np.asarray``) and
-        # the contiguity check would only add calls to every stage. The same numbers.
-        solver.fun = partial(_rhs_in_mode, system.rhs, guards.mode)
+        # the contiguity check would only add calls to every stage. The same numbers, from
+        # a compiled callable (no Python frame between the solver and the kernel).
+        solver.fun = system.rhs_in(guards.mode)
     v = system.part("robot").states
     v = slice(v.start + system.robot.nv, v.stop)
     fired = [[] for _ in system.guard_list]
@@ -319,11 +320,6 @@ def _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress) -> _Piec
     if progress is not None:
         progress(t_end)
     return _Piece(t_end, x_end, status, fired, sol.message)
-
-
-def _rhs_in_mode(rhs, mode, t, x):
-    """``rhs(t, x, mode)``, for a solver that calls ``fun(t, x)``."""
-    return rhs(t, x, mode)
 
 
 def _contiguous_rhs(rhs, t, x, mode):

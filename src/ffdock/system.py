@@ -67,10 +67,6 @@ PHASES = ("grasp", "dock")
 #: The object's block of the state: pose (x, y, phi), then its rate.
 OBJECT_STATES = ("x", "y", "phi", "x_dot", "y_dot", "phi_dot")
 
-#: Right-hand sides whose guard values a DockingSystem keeps: a step's end and the dense
-#: output's three evaluations, which the solver's events at that step's end read.
-_CACHE_SIZE = 4
-
 
 @dataclass(frozen=True, slots=True)
 class Part:
@@ -236,10 +232,6 @@ class DockingSystem:
         self._compose(parts)
         self._q = np.zeros(robot.nq)
         self._v = slice(nv, 2 * nv)
-        self.nfev = 0
-        # The guard values of the last _CACHE_SIZE right-hand sides, a ring (see guard_values).
-        self._recent: list[tuple] = [(None, None, None, None)] * _CACHE_SIZE
-        self._recent_next = 0
         self._tip_velocities = None
         books = [  # the states that integrate a book (work, dissipation): no rate reads them
             p.states.start + p.state_names.index(b.source)
@@ -303,6 +295,11 @@ class DockingSystem:
             compiled.append(block)
         self.blocks = tuple(compiled)
         kernel.assemble(robot_block, *(tuple(compiled[i] for i in order[s]) for s in STAGES))
+        p = self._pass
+        kernel.bind_pass(
+            p.q, p.v, p.dynamics_calls, p.jacobians, p.observation_calls, p.frame_jacobians,
+            p.kinetic_energy, p.hg, p.com,
+        )  # fmt: skip
 
     def limit_params(self, arm: int):
         """Arm ``arm``'s force-limit law: the scenario's, its F_lim the arm's set-point of the
@@ -388,21 +385,29 @@ class DockingSystem:
                 x[i] = x[other.states.start + other.state_names.index(source)]
 
     # ------------------------------------------------------------------ evaluation
+    @property
+    def nfev(self) -> int:
+        """The right-hand sides evaluated so far (:meth:`rhs`, :meth:`rhs_in`, :meth:`jacobian`)."""
+        return self.kernel.nfev
+
+    @nfev.setter
+    def nfev(self, value: int) -> None:
+        self.kernel.nfev = value
+
     def rhs(self, t: float, x: np.ndarray, mode: np.ndarray) -> np.ndarray:
         """Time derivative of the whole state with the modes held (counted in ``nfev``).
 
-        One Pinocchio pass at ``x`` (:meth:`ffdock.dynamics.RobotPass.dynamics`), then
-        the compiled parts (:class:`ffdock._system.DockingKernel`). ``mode`` is an
-        integer array of ``n_modes`` (``np.intc``).
+        One Pinocchio pass at ``x`` (:attr:`ffdock.dynamics.RobotPass.dynamics_calls`), then
+        the compiled parts: :meth:`ffdock._system.DockingKernel.evaluate`. ``x`` is a
+        C-contiguous float array of ``size``, ``mode`` an integer array of ``n_modes``
+        (``np.intc``).
         """
-        self.nfev += 1
-        kernel, q = self.kernel, self._q
-        kernel.configuration(x, q)
-        dx = kernel.rhs(t, x, mode, self._pass.dynamics(q, x[self._v]))
-        i = self._recent_next
-        self._recent[i] = (x, t, mode, kernel.guards.copy())  # holding x keeps its id unique
-        self._recent_next = (i + 1) % _CACHE_SIZE
-        return dx
+        return self.kernel.evaluate(t, x, mode)
+
+    def rhs_in(self, mode: np.ndarray):
+        """:meth:`rhs` in ``mode`` as ``fun(t, x)``, for a solver: a compiled callable
+        (:meth:`ffdock._system.DockingKernel.in_mode`), the same numbers."""
+        return self.kernel.in_mode(mode)
 
     def jacobian(self, t: float, x: np.ndarray, mode: np.ndarray) -> np.ndarray:
         """``d rhs / d x`` (size, size) at ``(t, x)`` with the modes held, for implicit methods.
@@ -415,15 +420,8 @@ class DockingSystem:
         column, and one at ``x``) are counted in ``nfev``.
         """
         x = np.ascontiguousarray(x, dtype=float)
-        kernel, q, v, n = self.kernel, self._q, self._v, self.size
-        dynamics = self._pass.dynamics
-
-        def robot_pass(xs):
-            kernel.configuration(xs, q)
-            return dynamics(q, xs[v])
-
-        out = np.empty((n, n))
-        kernel.jacobian(t, x, mode, robot_pass, 2 * self.robot.nv, self._read, out)
+        out = np.empty((self.size, self.size))
+        self.kernel.jacobian(t, x, mode, 2 * self.robot.nv, self._read, out)
         self.nfev += self._read.size + 1
         return out
 
@@ -463,10 +461,8 @@ class DockingSystem:
             "outputs": np.empty((n, self.n_outputs)),
         }
         centroidal = np.empty((n, 9))
-        robot_pass = self._pass
         self.kernel.series(
-            t, X, modes, robot_pass.observation, self._q, np.empty(self.robot.nv),
-            robot_pass.hg, robot_pass.com, centroidal, out["kinetic"], out["signals"],
+            t, X, modes, centroidal, out["kinetic"], out["signals"],
             out["guards"], out["outputs"],
         )  # fmt: skip
         out["tip"] = self.signals.series(out["signals"], "tip.pos")
@@ -520,9 +516,9 @@ class DockingSystem:
         the compiled contacts, sensors and force-limit laws (:meth:`observe` without
         the momentum).
         """
-        for entry in self._recent:
-            if entry[0] is x and entry[1] == t and entry[2] is mode:
-                return entry[3]
+        recent = self.kernel.recent_guards(t, x, mode)
+        if recent is not None:
+            return recent
         if self._tip_velocities is None:  # the tips' velocities of a forward kinematics pass
             model, data = self.robot.model, self._pass.data
             self._tip_velocities = tuple(
