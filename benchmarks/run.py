@@ -409,10 +409,18 @@ def profile_run(path: Path, runs: int) -> dict:
     scenario = load_scenario("paper")
     simulate(scenario)  # warm-up
     profiler = Profiler(interval=PROFILE_INTERVAL_S)
-    profiler.start()
-    for _ in range(runs):
-        simulate(scenario)
-    profiler.stop()
+    # The solver calls the right-hand side compiled (DockingSystem.rhs_in), where a sampling
+    # profiler sees no frame; here it calls it through DockingSystem.rhs, a Python frame
+    # (about 0.2 us a call more), so that the rhs's share can be told from the solver's.
+    compiled = DockingSystem.rhs_in
+    DockingSystem.rhs_in = lambda system, mode: lambda t, x: system.rhs(t, x, mode)
+    try:
+        profiler.start()
+        for _ in range(runs):
+            simulate(scenario)
+        profiler.stop()
+    finally:
+        DockingSystem.rhs_in = compiled
     path.parent.mkdir(parents=True, exist_ok=True)
     # ffdock's frames stay in view when it is installed in site-packages, where
     # pyinstrument would fold them away with the libraries.
