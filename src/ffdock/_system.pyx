@@ -945,6 +945,47 @@ cdef class DockingKernel:
                 return np.array(self._ring_g[i])
         return None
 
+    def crossings(self, double t, x, mode, const Py_ssize_t[::1] index, const double[::1] sign,
+                  const double[::1] shift, double[::1] g):
+        """Where the solver's events changed sign at a step's end ``(t, x)`` in ``mode``.
+
+        The guards :meth:`evaluate` left there (:meth:`recent_guards`): event ``i``'s value is
+        ``sign[i] (guards[index[i]] - shift[i])``, signed to fire rising through zero. Returns
+        the events whose value was at most zero in ``g`` (the previous step end's) and is at
+        least zero now, in order, and writes the new values into ``g``; None, with ``g``
+        untouched, if no evaluation at ``(t, x)`` is kept.
+        """
+        cdef int i, k, n = index.shape[0], n_guard = self._ring_g.shape[1]
+        cdef double value
+        if sign.shape[0] != n or shift.shape[0] != n or g.shape[0] != n:
+            raise ValueError("DockingKernel.crossings: index, sign, shift and g must match")
+        for i in range(n):
+            if not 0 <= index[i] < n_guard:
+                raise ValueError(f"DockingKernel.crossings: index must be in [0, {n_guard - 1}]")
+        for k in range(RING):
+            if self._ring_x[k] is x and self._ring_t[k] == t and self._ring_mode[k] is mode:
+                break
+        else:
+            return None
+        crossed = []
+        for i in range(n):
+            value = sign[i] * (self._ring_g[k, index[i]] - shift[i])
+            if g[i] <= 0.0 and value >= 0.0:
+                crossed.append(i)
+            g[i] = value
+        return crossed
+
+    def speed(self, const double[::1] x):
+        """The largest magnitude of the robot's velocities in the state ``x`` (m/s or rad/s)."""
+        cdef int j, nv = self.robot.loop.nv
+        cdef double top = 0.0
+        if x.shape[0] != self.size:
+            raise ValueError(f"DockingKernel.speed: x has {x.shape[0]} entries, "
+                             f"expected {self.size}")
+        for j in range(nv, 2 * nv):
+            top = max(top, abs(x[j]))
+        return top
+
     def observe(self, double t, const double[::1] x, const int[::1] mode,
                 const double[:, :] tip_vel):
         """Only the guards and the outputs at ``(t, x)``, from the tips' velocities

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import sys
 import time
+from bisect import bisect_left, bisect_right
 from contextlib import contextmanager
 from functools import partial
 
@@ -83,6 +84,7 @@ class _Recorder:
 
     def __init__(self, grid: np.ndarray, size: int, n_modes: int, rates=None) -> None:
         self.grid, self.next_index, n = grid, 0, grid.size
+        self._times = grid.tolist()  # bisect on a list: a tenth of np.searchsorted's call
         self.rates = np.arange(size) if rates is None else np.asarray(rates, dtype=int)
         self.t, self.x = np.empty(n), np.empty((n, size))
         self.dx = np.empty((n, self.rates.size))  # the rates of the states ``rates``
@@ -90,7 +92,7 @@ class _Recorder:
 
     def pending(self, t_b: float, last: bool) -> np.ndarray:
         """The samples not yet recorded before ``t_b`` (at it too if ``last``)."""
-        k = np.searchsorted(self.grid, t_b, side="right" if last else "left")
+        k = (bisect_right if last else bisect_left)(self._times, t_b)
         return self.grid[self.next_index : k]
 
     def add(self, ts: np.ndarray, X: np.ndarray, dX: np.ndarray, mode: np.ndarray) -> None:
@@ -139,7 +141,7 @@ class _Guards:
     def __init__(self, system: DockingSystem, mode: np.ndarray) -> None:
         guards = system.guard_list
         self.system, self.mode = system, mode
-        self.index = np.array([g.index for g in guards], dtype=int)
+        self.index = np.array([g.index for g in guards], dtype=np.intp)
         self.terminal = np.array([g.mode is not None for g in guards])
         self.direction = np.array(
             [1.0 if g.mode is None else (-1.0 if mode[g.mode] else 1.0) for g in guards]
@@ -149,6 +151,19 @@ class _Guards:
     def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
         x = np.ascontiguousarray(x)
         return self.system.guard_values(t, x, self.mode)[self.index] - self.shift
+
+    def crossings(self, t: float, x: np.ndarray, g: np.ndarray) -> list[int]:
+        """The events that crossed zero, in their directions, between the previous step end
+        (their signed values ``g``, ``direction`` times :meth:`__call__`) and ``(t, x)``; ``g``
+        takes the values at ``(t, x)``. Compiled where the right-hand side at ``(t, x)`` left
+        them (:meth:`ffdock._system.DockingKernel.crossings`), the same numbers otherwise."""
+        kernel = self.system.kernel
+        found = kernel.crossings(t, x, self.mode, self.index, self.direction, self.shift, g)
+        if found is None:
+            g_new = self.direction * self(t, x)
+            found = np.flatnonzero((g <= 0) & (g_new >= 0)).tolist()
+            g[:] = g_new
+        return found
 
 
 class _Piece:
@@ -160,10 +175,11 @@ class _Piece:
     guard, the times its event fired in the piece.
     """
 
-    __slots__ = ("fired", "message", "status", "t", "x")
+    __slots__ = ("fired", "h_next", "message", "status", "t", "x")
 
-    def __init__(self, t, x, status, fired, message=""):
+    def __init__(self, t, x, status, fired, message="", h_next=None):
         self.t, self.x, self.status, self.fired, self.message = t, x, status, fired, message
+        self.h_next = h_next  # the step the solver would have taken next (s), None: unknown
 
 
 def _root(guards, dense, i, t_a, t_b) -> float:
@@ -173,7 +189,9 @@ def _root(guards, dense, i, t_a, t_b) -> float:
     return brentq(lambda s: guards(s, dense(s))[i], t_a, t_b, xtol=4 * EPS, rtol=4 * EPS)
 
 
-def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress, reached) -> _Piece:
+def _scipy_piece(
+    system, rhs, guards, t, t_stop, x, sv, rec, last, progress, reached, first_step=None
+) -> _Piece:
     """Integrate one piece with one of scipy's methods, stepping its solver here.
 
     After every accepted step: the budget and the runaway are checked, the guards'
@@ -182,12 +200,16 @@ def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress, rea
     method to 4 eps), the samples inside the step are read from the same dense output
     (built only for a step that holds a sample or an event), and ``progress`` is called.
     ``reached[0]`` is the last step's end, where a failure of the next step is reported.
+    ``first_step``: the solver's first step (s), the step the previous piece's solver would
+    have taken next (see simulate); None: the solver's own choice.
     """
     from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
 
     solvers = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23, "Radau": Radau, "BDF": BDF}
     solvers["LSODA"] = LSODA
     options = {"rtol": sv.rtol, "atol": sv.atol}
+    if first_step is not None and sv.method != "LSODA":
+        options["first_step"] = min(first_step, t_stop - t)
     if sv.method in _IMPLICIT:
         options["jac"] = partial(system.jacobian, mode=guards.mode)
     solver = solvers[sv.method](rhs, t, x, t_stop, **options)
@@ -197,20 +219,17 @@ def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress, rea
         # the contiguity check would only add calls to every stage. The same numbers, from
         # a compiled callable (no Python frame between the solver and the kernel).
         solver.fun = system.rhs_in(guards.mode)
-    v = system.part("robot").states
-    v = slice(v.start + system.robot.nv, v.stop)
+    speed = system.kernel.speed  # the robot's largest velocity in a state
     fired = [[] for _ in system.guard_list]
-    direction = guards.direction
-    g = direction * guards(t, x)  # each event's value, signed to fire rising through zero
+    g = guards.direction * guards(t, x)  # each event's value, signed to fire rising through zero
     while True:
         message = solver.step()
         if solver.status == "failed":
             return _Piece(solver.t, solver.y.copy(), "failed", fired, message)
         t_old, t_new, y_new = solver.t_old, solver.t, solver.y
-        g_new = direction * guards(t_new, y_new)
-        crossed = np.flatnonzero((g <= 0) & (g_new >= 0))  # in each event's direction
+        crossed = guards.crossings(t_new, y_new, g)  # in each event's direction
         dense, status, t_end = None, "end" if solver.status == "finished" else "", t_new
-        if crossed.size:
+        if crossed:
             dense = solver.dense_output()
             roots = [_root(guards, dense, i, t_old, t_new) for i in crossed]
             for root, i in sorted(zip(roots, crossed, strict=True)):
@@ -223,17 +242,14 @@ def _scipy_piece(system, rhs, guards, t, t_stop, x, sv, rec, last, progress, rea
         if ts.size:
             dense = solver.dense_output() if dense is None else dense
             rec.add_dense(ts, dense, guards.mode)
-        x_end = dense(t_end) if status == "switch" else y_new.copy()
         reached[0] = t_end
         if progress is not None:
             progress(t_end)
-        if status:
-            return _Piece(t_end, x_end, status, fired)
-        if system.nfev > sv.max_nfev:
-            return _Piece(t_end, x_end, "budget", fired)
-        if np.abs(y_new[v]).max() > V_RUNAWAY:
-            return _Piece(t_end, x_end, "runaway", fired)
-        g = g_new
+        if status or system.nfev > sv.max_nfev or speed(y_new) > V_RUNAWAY:
+            x_end = dense(t_end) if status == "switch" else y_new.copy()
+            if status:
+                return _Piece(t_end, x_end, status, fired, h_next=getattr(solver, "h_abs", None))
+            return _Piece(t_end, x_end, "budget" if system.nfev > sv.max_nfev else "runaway", fired)
 
 
 def _cvode(method: str):
@@ -441,6 +457,7 @@ def simulate(scenario: Scenario, *, progress=None, summary_only: bool = False, p
     switched_at: dict[int, float] = {}  # when each mode last switched
     nfev = n_pieces = 0
     names = system.robot.tips
+    h_next = None  # each piece's first step: where the previous piece's solver stood
 
     def result(status, message="", t_fail=None):
         t_s, X, dX, modes = rec.samples()
@@ -471,6 +488,7 @@ def simulate(scenario: Scenario, *, progress=None, summary_only: bool = False, p
             before, mode = mode, mode.copy()
             mode[0] = phase
             if phase:
+                h_next = None  # the reference jumps: the solver chooses its first step afresh
                 events.append(Event(t, f"phase_{PHASES[phase]}", ""))
                 system.enter_phase(x)
                 with evaluating(t):
@@ -490,8 +508,20 @@ def simulate(scenario: Scenario, *, progress=None, summary_only: bool = False, p
                     else:
                         rhs = partial(_contiguous_rhs, system.rhs, mode=mode)
                         piece = _scipy_piece(
-                            system, rhs, guards, t, t_stop, x, sv, rec, last, progress, reached
+                            system,
+                            rhs,
+                            guards,
+                            t,
+                            t_stop,
+                            x,
+                            sv,
+                            rec,
+                            last,
+                            progress,
+                            reached,
+                            h_next,
                         )
+                        h_next = piece.h_next
                 n_pieces += 1
                 nfev = system.nfev
                 t_new, x_new = piece.t, piece.x
