@@ -531,6 +531,66 @@ def test_guard_values_from_the_rhs_equal_those_of_the_kinematics_only_path():
         np.testing.assert_allclose(cached, fresh, rtol=0, atol=1e-11)
 
 
+def test_the_solvers_compiled_rhs_runs_the_pass_at_the_state_it_is_given():
+    """The kernel writes Pinocchio's q and v from x and runs the pass it was bound to: the same
+    numbers as the pass run here on q, v taken from x by hand (dynamics.configuration), then
+    the kernel's rhs on its Jacobians; each call counted once in nfev."""
+    system = DockingSystem(load_scenario("paper"))
+    model, data, nv = system.robot.model, system.robot.model.createData(), system.robot.nv
+    for t, x, mode in random_cases(system, 8, seed=13):
+        q, v = dy.configuration(system.robot, x[:nv]), x[nv : 2 * nv]
+        pin.computeAllTerms(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        jacobians = tuple(
+            get(model, data, f, pin.LOCAL_WORLD_ALIGNED)
+            for get in (pin.getFrameJacobian, pin.getFrameJacobianTimeVariation)
+            for f in system.robot.tip_frames
+        )
+        p = system._pass  # the views of Pinocchio's data that the kernel reads
+        p.M[:], p.nle[:], p.base[:] = data.M, data.nle, data.oMi[1].translation
+        for f, tip in zip(system.robot.tip_frames, p.tips, strict=True):
+            tip[:] = data.oMf[f].translation
+        by_hand = system.kernel.rhs(t, x, mode, jacobians)
+        before = system.nfev
+        fun = system.rhs_in(mode)
+        np.testing.assert_array_equal(fun(t, x), by_hand)
+        np.testing.assert_array_equal(system.rhs(t, x, mode), by_hand)
+        assert system.nfev == before + 2
+
+
+def test_the_step_ends_events_are_the_sign_changes_of_the_guards_the_rhs_left():
+    """DockingKernel.crossings against the rule typed here: event i fires between two step
+    ends where its signed value sign_i (guard_i - shift_i) goes from <= 0 to >= 0."""
+    system = DockingSystem(load_scenario("paper"))
+    rng = np.random.default_rng(14)
+    index = np.arange(system.n_guards, dtype=np.intp)[::-1].copy()
+    for t, x, mode in random_cases(system, 8, seed=15):
+        sign = rng.choice([-1.0, 1.0], index.size)
+        shift = sign * SWITCH_HYSTERESIS
+        system.rhs(t, x, mode)
+        values = sign * (system.observe(t, x, mode)["guards"][index] - shift)
+        g = np.where(rng.random(index.size) < 0.5, -1.0, 1.0) * (np.abs(values) + 1.0)
+        g[0] = 0.0  # a value at zero where the last step ended counts as not yet crossed
+        expected = [i for i in range(index.size) if g[i] <= 0.0 and values[i] >= 0.0]
+        before = g.copy()
+        assert system.kernel.crossings(t, x, mode, index, sign, shift, g) == expected
+        # The new values are the rhs's guards (the kinematics-only pass differs by round-off).
+        np.testing.assert_allclose(g, values, rtol=0, atol=1e-11)
+        # Another array with the same numbers is not the state the rhs saw: no answer, g kept.
+        kept = before.copy()
+        assert system.kernel.crossings(t, x.copy(), mode, index, sign, shift, before) is None
+        np.testing.assert_array_equal(before, kept)
+
+
+def test_the_runaway_check_reads_the_robots_velocities():
+    system = DockingSystem(load_scenario("paper"))
+    nv = system.robot.nv
+    x = np.zeros(system.size)
+    x[nv + 4] = -3.0  # a joint's rate
+    x[2 * nv] = 50.0  # not the robot's: the first controller state
+    assert system.kernel.speed(x) == 3.0
+
+
 def test_a_piece_integrated_with_either_rhs_agrees_in_units_of_the_solver_tolerance():
     """The first 0.5 s of the paper run (contact held, force control off) with both."""
     system = DockingSystem(load_scenario("paper"))

@@ -437,8 +437,9 @@ class DockingSystem:
 
         One compiled pass over the samples (:meth:`ffdock._system.DockingKernel.series`),
         without the closed loop's solve: per sample a Pinocchio pass of observation
-        (:meth:`ffdock.dynamics.RobotPass.observation`: forward kinematics, the tips'
-        Jacobians, the centroidal momentum, the kinetic energy), then the compiled parts.
+        (:attr:`ffdock.dynamics.RobotPass.observation_calls`, which the kernel runs: forward
+        kinematics, the tips' Jacobians, the centroidal momentum, the kinetic energy), then
+        the compiled parts.
         Every output is a function of the state; the rates of the energy books come from the
         solver (:mod:`ffdock.simulate`). Not counted in ``nfev``.
 
