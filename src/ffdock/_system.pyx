@@ -1031,9 +1031,12 @@ cdef class DockingKernel:
                 centroidal[i, j] = self._hg[j]
             for j in range(3):
                 centroidal[i, 6 + j] = self._com[j]
-            signals[i, :] = ev.signals
-            guards[i, :] = ev.guards
-            outputs[i, :] = ev.outputs
+            for j in range(signals.shape[1]):
+                signals[i, j] = ev.signals[j]
+            for j in range(guards.shape[1]):
+                guards[i, j] = ev.guards[j]
+            for j in range(outputs.shape[1]):
+                outputs[i, j] = ev.outputs[j]
 
     def jacobian(self, double t, const double[::1] x, const int[::1] mode, int n_robot,
                  columns, double[:, ::1] out):

@@ -425,6 +425,32 @@ class DockingSystem:
         self.nfev += self._read.size + 1
         return out
 
+    def _series(self, t, X, modes) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """The kernel's pass over the samples (:meth:`samples`): its arrays, and the
+        centroidal momentum with the centre of mass (N, 9)."""
+        t = np.ascontiguousarray(t, dtype=float).reshape(-1)
+        n = t.size
+        X = np.ascontiguousarray(X, dtype=float).reshape(n, self.size)
+        modes = np.ascontiguousarray(modes, dtype=np.intc).reshape(n, self.n_modes)
+        out = {
+            "kinetic": np.empty(n),
+            "signals": np.empty((n, self.signals.size)),
+            "guards": np.empty((n, self.n_guards)),
+            "outputs": np.empty((n, self.n_outputs)),
+        }
+        centroidal = np.empty((n, 9))
+        self.kernel.series(
+            t, X, modes, centroidal, out["kinetic"], out["signals"],
+            out["guards"], out["outputs"],
+        )  # fmt: skip
+        return out, centroidal
+
+    def outputs_at(self, t: float, x: np.ndarray, mode: np.ndarray) -> np.ndarray:
+        """Every part's outputs (n_outputs,) at ``(t, x)`` in ``mode``: :meth:`sample`'s
+        ``outputs``, without what the parts do not give (the tips, the momentum)."""
+        out, _ = self._series(np.array([t]), np.asarray(x, dtype=float)[None], [mode])
+        return out["outputs"][0]
+
     def sample(self, t: float, x: np.ndarray, mode: np.ndarray) -> dict[str, np.ndarray]:
         """Everything the parts show at ``(t, x)`` in ``mode``: :meth:`samples` at one instant."""
         out = self.samples(np.array([t]), np.asarray(x, dtype=float)[None], [mode])
@@ -451,21 +477,7 @@ class DockingSystem:
             kinetic energy ``v^T M v / 2`` (J); ``signals`` (N, n_signals) (laid out as the
             system's ``signals``, a :class:`ffdock.parts.SignalLayout`, says), ``guards`` and ``outputs``.
         """
-        t = np.ascontiguousarray(t, dtype=float).reshape(-1)
-        n = t.size
-        X = np.ascontiguousarray(X, dtype=float).reshape(n, self.size)
-        modes = np.ascontiguousarray(modes, dtype=np.intc).reshape(n, self.n_modes)
-        out = {
-            "kinetic": np.empty(n),
-            "signals": np.empty((n, self.signals.size)),
-            "guards": np.empty((n, self.n_guards)),
-            "outputs": np.empty((n, self.n_outputs)),
-        }
-        centroidal = np.empty((n, 9))
-        self.kernel.series(
-            t, X, modes, centroidal, out["kinetic"], out["signals"],
-            out["guards"], out["outputs"],
-        )  # fmt: skip
+        out, centroidal = self._series(t, X, modes)
         out["tip"] = self.signals.series(out["signals"], "tip.pos")
         out["tip_vel"] = self.signals.series(out["signals"], "tip.vel")
         # Pinocchio's hg is taken at the centre of mass c with world axes; about the world
@@ -481,7 +493,7 @@ class DockingSystem:
         """Set in ``x_after`` the states a switch that turned its mode on sets (its
         :attr:`Guard.sets`), each to its output's value at ``(t, x_before)`` in ``before``."""
         if guard.sets:
-            old = self.sample(t, x_before, before)["outputs"]
+            old = self.outputs_at(t, x_before, before)
             for state, output in guard.sets:
                 x_after[state] = old[output]
 
@@ -498,8 +510,8 @@ class DockingSystem:
         ``(x_after, after)`` at ``t``: a mode switch with its resets (``cause="switch"``) or
         the manoeuvre's next phase (``"phase"``). Each part's ``JUMPS[cause]`` say which of
         its states takes each jump, with which sign, so that the energy books stay closed."""
-        old = self.sample(t, x_before, before)["outputs"]
-        new = self.sample(t, x_after, after)["outputs"]
+        old = self.outputs_at(t, x_before, before)
+        new = self.outputs_at(t, x_after, after)
         for part in self.parts:
             for output, state, sign in getattr(part.params, "JUMPS", {}).get(cause, ()):
                 i = part.outputs.start + part.output_names.index(output)
