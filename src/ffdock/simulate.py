@@ -106,10 +106,14 @@ class _Recorder:
             self.next_index = i + n
 
     def add_dense(self, ts: np.ndarray, dense, mode: np.ndarray) -> None:
-        """Record the samples ``ts`` from a step's dense output ``dense``, rates included."""
-        n = ts.size
-        y = dense(np.concatenate([ts, ts - RATE_STEP, ts + RATE_STEP]))
-        self.add(ts, y[:, :n].T, ((y[:, 2 * n :] - y[:, n : 2 * n]) / (2.0 * RATE_STEP)).T, mode)
+        """Record the samples ``ts`` from a step's dense output ``dense``, rates included
+        (of the states ``rates`` only: the same numbers as :meth:`add`'s, fewer operations)."""
+        i, n, r = self.next_index, ts.size, self.rates
+        y = dense(np.concatenate([ts, ts - RATE_STEP, ts + RATE_STEP])).T  # (3 n, size)
+        self.t[i : i + n], self.x[i : i + n] = ts, y[:n]
+        self.dx[i : i + n] = (y[2 * n :, r] - y[n : 2 * n, r]) / (2.0 * RATE_STEP)
+        self.modes[i : i + n] = mode
+        self.next_index = i + n
 
     def mark(self) -> int:
         """Where the samples stand, for :meth:`rollback`."""
