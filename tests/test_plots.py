@@ -8,6 +8,7 @@ figures (40 N reached at 1.90 s, base rotation 0.60 deg at its largest, at 2.47 
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -47,13 +48,21 @@ def _lines(ax) -> dict:
 def test_plot_all_on_two_processes_writes_what_one_writes(run, tmp_path, monkeypatch):
     """Every figure, once each, in figures()'s order; the PNGs drawn by the worker
     processes equal byte for byte those drawn one after the other in this process."""
-    seen = []
+    seen, meanwhile = [], []
     monkeypatch.setattr(plots, "_workers", lambda n: 2)
-    paths = plots.plot_all(run, tmp_path / "two", progress=seen.append)
+    paths = plots.plot_all(
+        run, tmp_path / "two", progress=seen.append,
+        meanwhile=lambda: meanwhile.append((os.getpid(), len(seen))),
+    )  # fmt: skip
     assert [p.name for p in paths] == list(PAPER_FIGURES) == list(plots.figures(run))
     assert sorted(seen) == sorted(PAPER_FIGURES)  # one call per figure written
+    # The caller's other work ran once, here, before any figure was reported done.
+    assert meanwhile == [(os.getpid(), 0)]
     monkeypatch.setattr(plots, "_workers", lambda n: 1)
-    serial = plots.plot_all(run, tmp_path / "one", progress=None)
+    serial = plots.plot_all(
+        run, tmp_path / "one", progress=None, meanwhile=lambda: meanwhile.append(os.getpid())
+    )
+    assert meanwhile[1:] == [os.getpid()]
     for a, b in zip(paths, serial, strict=True):
         assert a.read_bytes() == b.read_bytes(), a.name
     assert sorted(p.name for p in (tmp_path / "two").iterdir()) == sorted(PAPER_FIGURES)

@@ -436,18 +436,23 @@ def _write_run(
                 for path in keep.iterdir():
                     if path.is_file() and path.name != MARKER:
                         _link_or_copy(path, dest / path.name)
-            if data:
-                result.save(dest)
-                progress("trajectory.csv, energy.csv, trajectory.npz, summary.json")
+
+            def files():  # the data and the replay, written while the figures are drawn
+                if data:
+                    result.save(dest)
+                    progress("trajectory.csv, energy.csv, trajectory.npz, summary.json")
+                if html and result.t.size > 1:
+                    from .viz import write_html
+
+                    write_html(result, dest / "replay.html")
+                    progress("replay.html")
+
             if plots:
                 from .plots import plot_all
 
-                plot_all(result, dest, progress=progress)
-            if html and result.t.size > 1:
-                from .viz import write_html
-
-                write_html(result, dest / "replay.html")
-                progress("replay.html")
+                plot_all(result, dest, progress=progress, meanwhile=files)
+            else:
+                files()
     except KeyboardInterrupt:
         left = f"{out} is as it was" if existed else "nothing is written"
         raise _Interrupted(f"interrupted while writing; {left}") from None

@@ -656,7 +656,11 @@ _SLOW_FIRST = ("energy.png", "power.png", "fig15_gripper_force.png")
 
 
 def plot_all(
-    result, directory: str | Path, *, progress: Callable[[str], object] | None = None
+    result,
+    directory: str | Path,
+    *,
+    progress: Callable[[str], object] | None = None,
+    meanwhile: Callable[[], object] | None = None,
 ) -> list[Path]:
     """Write every figure of :func:`figures` for ``result`` into ``directory``; return the paths.
 
@@ -664,10 +668,14 @@ def plot_all(
     two or more cores (and ``fork``, on Linux) the figures are drawn by that many worker
     processes, otherwise one after the other; ``progress(name)`` is called in this process
     after each figure is written. The paths come in :func:`figures`'s order either way.
+    ``meanwhile()``, if given, is called once in this process while the workers draw (with
+    one core, before the figures are drawn): the caller's other work, overlapped with theirs.
     """
     global _JOB
     directory = Path(directory)
     if result.t.size < 2:
+        if meanwhile is not None:
+            meanwhile()
         return []
     names = list(figures(result))
     done: dict[str, Path] = {}
@@ -684,6 +692,9 @@ def plot_all(
                 initializer=_die_with_parent, initargs=(os.getpid(),),
             ) as pool:  # fmt: skip
                 futures = {pool.submit(_draw, name): name for name in order}
+                if meanwhile is not None:
+                    meanwhile, work = None, meanwhile
+                    work()
                 for future in concurrent.futures.as_completed(futures):
                     done[futures[future]] = future.result()
                     if progress is not None:
@@ -692,6 +703,8 @@ def plot_all(
             pass  # no processes to be had: what is missing is drawn here
         finally:
             _JOB = None
+    if meanwhile is not None:
+        meanwhile()
     for name in names:
         if name not in done:
             done[name] = _save(figures(result)[name](result), directory / name)
