@@ -29,7 +29,10 @@ the signal), ``"adds"`` (it adds to it; every signal starts at zero in each eval
 own, a block of no arm all of them (arm by arm).
 """
 
+from cpython.buffer cimport PyBUF_C_CONTIGUOUS, PyBUF_FORMAT, PyBUF_WRITABLE
+from cpython.buffer cimport PyBuffer_Release, PyObject_GetBuffer
 from libc.math cimport cos, sin, isfinite
+from libc.string cimport memcpy
 
 import numpy as np
 
@@ -761,6 +764,33 @@ cdef class AttitudeBlock(Block):
 # --------------------------------------------------------------------------- the composer
 
 
+cdef Py_ssize_t _vector(object a, Py_buffer* view, int flags) except -1:
+    """Acquire ``view`` of the 1-D C-contiguous float64 array ``a`` (release it after); its
+    length. The buffer protocol itself: a tenth of a typed memoryview's acquisition."""
+    cdef const char* f
+    try:
+        PyObject_GetBuffer(a, view, flags | PyBUF_C_CONTIGUOUS | PyBUF_FORMAT)
+    except BufferError as exc:  # a view with strides: the message a memoryview would give
+        raise ValueError(str(exc)) from None
+    f = view.format
+    if f[0] in b"@=<":
+        f += 1
+    if view.ndim != 1 or view.itemsize != 8 or f[0] != b"d" or f[1] != 0:
+        PyBuffer_Release(view)
+        raise ValueError("DockingKernel: a state must be a 1-D array of float64")
+    return view.shape[0]
+
+
+cdef object _copy_of(const double[::1] values):
+    """A new NumPy array holding ``values``."""
+    cdef Py_buffer view
+    out = np.empty(values.shape[0])
+    _vector(out, &view, PyBUF_WRITABLE)
+    memcpy(view.buf, &values[0], values.shape[0] * sizeof(double))
+    PyBuffer_Release(&view)
+    return out
+
+
 cdef inline int _run(tuple blocks, int stage, Evaluation ev) except -1:
     cdef Block b
     for item in blocks:
@@ -804,6 +834,8 @@ cdef class DockingKernel:
     cdef double _ring_t[RING]
     cdef double[:, ::1] _ring_g
     cdef int _ring_next
+    # The state a solver's evaluation reads, copied in (_state_rate), and the rates written
+    cdef double[::1] _x, _dx
 
     def __init__(self, *, int size, int n_mode, int n_signal, int n_guard, int n_output):
         self.size, self.n_mode = size, n_mode
@@ -814,6 +846,7 @@ cdef class DockingKernel:
         self._ring_x, self._ring_mode = [None] * RING, [None] * RING
         self._ring_g = np.zeros((RING, n_guard))
         self._ring_next = 0
+        self._x, self._dx = np.zeros(size), np.zeros(size)
 
     def assemble(self, RobotBlock robot, tuple publish, tuple evaluate, tuple account):
         """The blocks of each stage, in order (every one bound: :meth:`Block.bind`)."""
@@ -896,15 +929,15 @@ cdef class DockingKernel:
     cdef object _rates(self, double t, const double[::1] x, const int[::1] mode,
                        tuple jacobians):
         cdef int i
+        cdef double[::1] out = self._dx
         self._check(x, mode)
-        dx = np.zeros(self.size)
-        cdef double[::1] out = dx
+        out[:] = 0.0
         self.ev.dx = out
         self._evaluate(t, x, mode, RATES, jacobians)
         for i in range(self.size):
             if not isfinite(out[i]):
                 raise FloatingPointError(f"non-finite state derivative (entry {i})")
-        return dx
+        return _copy_of(out)
 
     def rhs(self, double t, const double[::1] x, const int[::1] mode, tuple jacobians):
         """The state's time derivative (a new array) in ``mode``, its energy books included.
@@ -916,11 +949,18 @@ cdef class DockingKernel:
         return self._rates(t, x, mode, jacobians)
 
     cdef object _state_rate(self, double t, object x, object mode, const int[::1] mode_view):
-        cdef const double[::1] xv = x
+        cdef Py_buffer view
+        cdef Py_ssize_t n
         cdef int i = self._ring_next, j
         self.nfev += 1
-        self._check(xv, mode_view)
-        dx = self._rates(t, xv, mode_view, self._pass_at(xv))
+        n = _vector(x, &view, 0)
+        if n == self.size:
+            memcpy(&self._x[0], view.buf, n * sizeof(double))
+        PyBuffer_Release(&view)
+        if n != self.size or mode_view.shape[0] != self.n_mode:
+            raise ValueError(f"DockingKernel: x has {n} entries and mode "
+                             f"{mode_view.shape[0]}, expected {self.size} and {self.n_mode}")
+        dx = self._rates(t, self._x, mode_view, self._pass_at(self._x))
         self._ring_x[i], self._ring_mode[i], self._ring_t[i] = x, mode, t
         for j in range(self._ring_g.shape[1]):
             self._ring_g[i, j] = self.ev.guards[j]
