@@ -667,3 +667,27 @@ def test_cvode_without_scikit_sundae_is_a_one_line_input_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "sksundae.cvode", None)
     with pytest.raises(ffdock.InputError, match=r"solver.method.*scikit-sundae.*sundials"):
         simulate(load_scenario("paper", {"solver.method": "CVODE_BDF"}))
+
+
+def test_a_piece_after_a_switch_starts_with_the_step_its_predecessor_would_have_taken(monkeypatch):
+    """Each piece's solver after a mode switch gets ``first_step`` = the step the previous
+    piece's solver proposed last (its ``h_abs``, at most the time left in the phase); the
+    run's first piece and the docking phase's first choose their own (the reference jumps)."""
+    from scipy.integrate import DOP853
+
+    made = []
+
+    class Recorded(DOP853):
+        def __init__(self, fun, t0, y0, t_bound, **options):
+            super().__init__(fun, t0, y0, t_bound, **options)
+            made.append((t0, t_bound, options.get("first_step"), self))
+
+    monkeypatch.setattr("scipy.integrate.DOP853", Recorded)
+    result = simulate(load_scenario("paper"))
+    t0 = load_scenario("paper").trajectory.t0
+    assert result.n_pieces == len(made) >= 3
+    for (t_start, t_bound, first, _), previous in zip(made, [None, *made[:-1]], strict=True):
+        if previous is None or t_start == t0:
+            assert first is None
+        else:
+            assert first == min(previous[3].h_abs, t_bound - t_start)
