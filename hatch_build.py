@@ -10,7 +10,9 @@ The extensions (each ``src/ffdock/<name>.pyx`` with its ``.pxd``):
 - ``ffdock._grasp``: the contact laws and the floating object;
 - ``ffdock._impedance``: the controller, the virtual foundation, the closed loop
   and the force-limit laws;
-- ``ffdock._system``: the docking system's right-hand side, composed from them.
+- ``ffdock._system``: the docking system's right-hand side, composed from them: the
+  blocks' interface, the parts' blocks and the kernel that runs them;
+- ``ffdock._paths``: the docking paths' blocks; ``ffdock._attitude``: the attitude law's.
 
 Built once per source: the built modules are kept in the checkout, under
 ``build/ffdock-ext/<key>/`` (git-ignored), keyed by a hash of the ``.pyx`` and ``.pxd``
@@ -37,7 +39,7 @@ from hatchling.builders.hooks.plugin.interface import BuildHookInterface
 
 PACKAGE = Path("src", "ffdock")
 #: The compiled modules, in the order they cimport one another.
-EXTENSIONS = ("_grasp", "_impedance", "_system")
+EXTENSIONS = ("_grasp", "_impedance", "_system", "_paths", "_attitude")
 #: What compiling them needs (Cython; setuptools' build_ext; SciPy's cython_lapack.pxd), asked
 #: of pip only when no cached build fits.
 COMPILE_REQUIRES = ["cython>=3.0", "setuptools>=68", "scipy>=1.10"]

@@ -271,7 +271,7 @@ def carry_case(seed: int):
     anchor = random_anchor(rng)
     points = anchor[:2] + rng.uniform(-0.6, 0.6, (3, 2))  # three tips' references at t0
     normals = -(points - anchor[:2]) / np.linalg.norm(points - anchor[:2], axis=1, keepdims=True)
-    path = load("_system").WaypointPath(
+    path = load("_paths").WaypointPath(
         normals, points, A=0.0, t0=2.0, breaks=tables.breaks, shape=tables.shape,
         basis=tables.basis,
     )  # fmt: skip

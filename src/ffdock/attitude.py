@@ -15,7 +15,7 @@ and ``h = J_r omega_r`` its momentum, the motor's torque ``tau`` (on the rotor; 
 takes ``-tau``) gives ``h_dot = tau`` (the rotor's row of the robot's equations; the rotor
 sits at the base's centre of mass, about its spin axis).
 
-The law (:class:`ffdock._system.AttitudeBlock`) commands::
+The law (:class:`ffdock._attitude.AttitudeBlock`) commands::
 
     tau_c = K_p (phi - phi_0) + K_d phi_dot,   K_p = I_0 omega_n^2,   K_d = 2 zeta omega_n I_0,
 
@@ -58,7 +58,7 @@ __all__ = [
     "rotor_joint",
 ]
 
-#: The attitude part's outputs (:class:`ffdock._system.AttitudeBlock`): the rotor's absolute
+#: The attitude part's outputs (:class:`ffdock._attitude.AttitudeBlock`): the rotor's absolute
 #: rate (rad/s), momentum (N m s), the motor's torque and its command (N m), the rotor's
 #: kinetic energy (J; a share of the robot's ``T_robot``, shown, not booked again), the
 #: motor's power (W) and the base's angle from its initial one (rad).
@@ -101,9 +101,9 @@ class AttitudeParams:
         _check(self, {"rotor_inertia": NONNEGATIVE})
 
     def kernel(self, robot: dy.Robot, q0: np.ndarray, phi0: float):
-        """The compiled part (:class:`ffdock._system.AttitudeBlock`) for ``robot`` (whose
+        """The compiled part (:class:`ffdock._attitude.AttitudeBlock`) for ``robot`` (whose
         wheel is :attr:`joint`) starting at Pinocchio's ``q0`` with the base at ``phi0``."""
-        return load("_system").AttitudeBlock(
+        return load("_attitude").AttitudeBlock(
             nv=robot.nv, joint=rotor_joint(robot, self.joint), law=0, J_r=_spin(robot, self.joint)
         )
 
@@ -171,7 +171,7 @@ class ReactionWheelParams(AttitudeParams):
 
     def kernel(self, robot: dy.Robot, q0: np.ndarray, phi0: float):
         _, K_p, K_d = self.gains(robot, q0)
-        return load("_system").AttitudeBlock(
+        return load("_attitude").AttitudeBlock(
             nv=robot.nv, joint=rotor_joint(robot, self.joint), law=1,
             J_r=_spin(robot, self.joint), phi0=phi0, K_p=K_p, K_d=K_d,
             tau_max=self.torque_max, h_max=self.momentum_max,

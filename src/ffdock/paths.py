@@ -31,7 +31,7 @@ The rigid carry
 Each tip's reference at ``t0``, ``p_k(t0) = tip0_k + A squeeze_k t0`` (the grasp phase's
 reference), is written in the object's frame at the anchor pose ``a = (c_a, phi_a)``,
 ``r_k = R(-phi_a) (p_k(t0) - c_a)``, and carried rigidly with the pose (the compiled
-``ffdock._system.WaypointPath`` publishes the tips' reference velocities and accelerations,
+``ffdock._paths.WaypointPath`` publishes the tips' reference velocities and accelerations,
 and gives their positions)::
 
     p_k(t)      = c(t) + R(phi) r_k
@@ -85,7 +85,7 @@ class PathParams:
     COPIES: ClassVar[tuple[tuple[str, str, str], ...]] = ()
 
     def kernel(self, squeeze, tip0, trajectory: Trajectory):
-        """The compiled path (:mod:`ffdock._system`) for tips at ``tip0`` (n_arms, 2), m,
+        """The compiled path (:mod:`ffdock._paths`) for tips at ``tip0`` (n_arms, 2), m,
         squeezing along ``squeeze`` (n_arms, 2), in the manoeuvre's ``trajectory``."""
         raise NotImplementedError(f"{type(self).__name__}: a path law builds its compiled path")
 
@@ -102,7 +102,7 @@ class PaperPathParams(PathParams):
 
     def kernel(self, squeeze, tip0, trajectory: Trajectory):
         tr = trajectory
-        return _system().PaperPath(squeeze, tip0, A=tr.A, R=tr.R, t0=tr.t0, t_end=tr.t_end)
+        return _compiled().PaperPath(squeeze, tip0, A=tr.A, R=tr.R, t0=tr.t0, t_end=tr.t_end)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -176,16 +176,16 @@ class WaypointsParams(PathParams):
 
     def kernel(self, squeeze, tip0, trajectory: Trajectory):
         tables = spline_tables(self, trajectory.t0)
-        return _system().WaypointPath(
+        return _compiled().WaypointPath(
             squeeze, tip0, A=trajectory.A, t0=trajectory.t0, breaks=tables.breaks,
             shape=tables.shape, basis=tables.basis,
         )  # fmt: skip
 
 
-def _system():
+def _compiled():
     from ._ext import load
 
-    return load("_system")
+    return load("_paths")
 
 
 def _sequence(where: str, value: object, what: str) -> tuple:
