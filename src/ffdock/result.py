@@ -812,9 +812,11 @@ def _csv_text(columns: Mapping[str, np.ndarray], n: int) -> str:
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(columns)
-    values = list(columns.values())
-    for i in range(n):
-        writer.writerow([v[i] if v.dtype.kind == "U" else repr(float(v[i])) for v in values])
+    cells = [  # each column's cells as text, then the rows in one call of the csv module
+        v[:n].tolist() if v.dtype.kind == "U" else list(map(repr, v[:n].astype(float).tolist()))
+        for v in columns.values()
+    ]
+    writer.writerows(zip(*cells, strict=True))
     return buf.getvalue()
 
 
