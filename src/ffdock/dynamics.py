@@ -583,6 +583,14 @@ class RobotPass:
         kinetic = self.kinetic_energy()
         return tuple(get() for get in self.frame_jacobians), kinetic
 
+    def tip_velocities(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Forward kinematics at ``(q, v)`` and the frames' placements (the tips' views); the
+        tips' velocities (n_tips, 3), world frame, m/s: the lightest pass that gives them."""
+        model, data = self.robot.model, self.data
+        pin.forwardKinematics(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        return np.array([get().linear for get in self._velocities])
+
     def kinematics(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Forward kinematics, centre of mass and momentum at ``(q, v)``, and the tips' placements.
 

@@ -41,10 +41,8 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import partial
 
 import numpy as np
-import pinocchio as pin
 
 from . import attitude as att
 from . import dynamics as dy
@@ -57,7 +55,6 @@ from .parts import STAGES, PythonPart, View, compose, ports_of
 from .scenario import Scenario
 
 _system = load("_system")
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 __all__ = ["PHASES", "DockingSystem", "Guard", "Part"]
 
@@ -232,7 +229,6 @@ class DockingSystem:
         self._compose(parts)
         self._q = np.zeros(robot.nq)
         self._v = slice(nv, 2 * nv)
-        self._tip_velocities = None
         books = [  # the states that integrate a book (work, dissipation): no rate reads them
             p.states.start + p.state_names.index(b.source)
             for p in self.parts
@@ -532,16 +528,9 @@ class DockingSystem:
         recent = self.kernel.recent_guards(t, x, mode)
         if recent is not None:
             return recent
-        if self._tip_velocities is None:  # the tips' velocities of a forward kinematics pass
-            model, data = self.robot.model, self._pass.data
-            self._tip_velocities = tuple(
-                partial(pin.getFrameVelocity, model, data, f, _LWA) for f in self.robot.tip_frames
-            )
-        q, v = self._q, x[self._v]
+        q = self._q
         self.kernel.configuration(x, q)
-        pin.forwardKinematics(self.robot.model, self._pass.data, q, v)
-        pin.updateFramePlacements(self.robot.model, self._pass.data)
-        self.kernel.observe(t, x, mode, np.array([get().linear for get in self._tip_velocities]))
+        self.kernel.observe(t, x, mode, self._pass.tip_velocities(q, x[self._v]))
         return self.kernel.guards.copy()
 
     def observe(self, t: float, x: np.ndarray, mode: np.ndarray) -> dict[str, np.ndarray]:
