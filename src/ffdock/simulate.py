@@ -287,8 +287,10 @@ def _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress) -> _Piec
     v = slice(v.start + system.robot.nv, v.stop)
     reached = [t]
 
+    fun = system.rhs_in(mode)  # compiled, as the explicit methods' (_scipy_piece)
+
     def rhsfn(s, y, dy):
-        dy[:] = system.rhs(s, y, mode)
+        dy[:] = fun(s, y)
 
     def jacfn(s, y, _dy, out):
         out[:, :] = system.jacobian(s, y, mode)
