@@ -1,11 +1,15 @@
 # cython: language_level=3
 """Declarations of :mod:`ffdock._impedance`, for the other compiled modules and users' own laws."""
 
+from cpython.buffer cimport Py_buffer
+
 cdef struct Limit:
     # What a force-limit law gives its arm's controller.
     double gamma            # foundation compensation gain (Eq 14; 1: rigid tracking)
     double v_corr           # reference velocity added along the arm's grasp normal n, m/s
     double a_corr           # its rate, m/s^2 (what of it the law knows from the state)
+
+cdef bint float64_entries(const Py_buffer* view) noexcept
 
 cdef class ForceSensor:
     cdef readonly double tau

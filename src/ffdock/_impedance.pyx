@@ -412,22 +412,28 @@ cdef class ImpedanceArm:
 # --------------------------------------------------------------------------- the closed loop
 
 
+cdef bint float64_entries(const Py_buffer* view) noexcept:
+    """Whether a buffer's entries are float64 (format ``d``, native or little-endian)."""
+    cdef const char* f = view.format
+    if f == NULL:  # no format asked for: bytes
+        return False
+    if f[0] in b"@=<":
+        f += 1
+    return view.itemsize == 8 and f[0] == b"d" and f[1] == 0
+
+
 cdef int _copy_rows(object a, int rows, int cols, double* dest, int dest_stride) except -1:
     """Copy the first ``rows`` rows of the 2-D float64 array ``a`` (at least ``rows`` x exactly
     ``cols``, any strides: Pinocchio's are column-major) into ``dest`` (row ``r`` at
     ``dest + r dest_stride``), through the buffer protocol."""
     cdef Py_buffer view
     cdef int r, j
-    cdef const char* f
     cdef const char* base
     PyObject_GetBuffer(a, &view, PyBUF_RECORDS_RO)
     try:
-        f = view.format
-        if f[0] in b"@=<":
-            f += 1
         if view.ndim != 2:
             raise ValueError(f"LoopKernel: a Jacobian has {view.ndim} dimensions, expected 2")
-        if view.itemsize != 8 or f[0] != b"d" or f[1] != 0:
+        if not float64_entries(&view):
             raise ValueError(f"LoopKernel: a Jacobian's entries are {view.format.decode()!r}, "
                              "expected float64 ('d')")
         if view.shape[0] < rows or view.shape[1] != cols:
@@ -584,6 +590,8 @@ cdef class ControlLoop:
                              f"and {len(jacobians)} Jacobians (expected {2 * self.n_arms}, or "
                              f"{self.n_arms} without their time variations)")
         self.tip_positions()
+        if not rates:
+            self.Jd[:, :] = 0.0
         for k in range(self.n_arms):
             _copy_rows(jacobians[k], d, nv, &self.J[d * k, 0], nv)
             if rates:
@@ -594,9 +602,7 @@ cdef class ControlLoop:
                 s = sb = sd = sdb = 0.0
                 for j in range(nv):
                     vj = x[nv + j]
-                    Jij = self.J[i, j]
-                    dJij = self.Jd[i, j] if rates else 0.0
-                    self.Jd[i, j] = dJij
+                    Jij, dJij = self.J[i, j], self.Jd[i, j]
                     s += Jij * vj
                     if rates:
                         sd += dJij * vj

@@ -38,7 +38,7 @@ from libc.string cimport memcpy
 import numpy as np
 
 from ffdock._grasp cimport ContactLaw, ContactTerms, Face, FrictionTerms, Geometry, RigidBody
-from ffdock._impedance cimport ControlLoop, ForceLimitLaw, ForceSensor, Limit
+from ffdock._impedance cimport ControlLoop, ForceLimitLaw, ForceSensor, Limit, float64_entries
 
 
 cdef class Evaluation:
@@ -445,15 +445,11 @@ cdef class ObjectBlock(Block):
 cdef Py_ssize_t _vector(object a, Py_buffer* view, int flags) except -1:
     """Acquire ``view`` of the 1-D C-contiguous float64 array ``a`` (release it after); its
     length. The buffer protocol itself: a tenth of a typed memoryview's acquisition."""
-    cdef const char* f
     try:
         PyObject_GetBuffer(a, view, flags | PyBUF_C_CONTIGUOUS | PyBUF_FORMAT)
     except BufferError as exc:  # a view with strides: the message a memoryview would give
         raise ValueError(str(exc)) from None
-    f = view.format
-    if f[0] in b"@=<":
-        f += 1
-    if view.ndim != 1 or view.itemsize != 8 or f[0] != b"d" or f[1] != 0:
+    if view.ndim != 1 or not float64_entries(view):
         PyBuffer_Release(view)
         raise ValueError("DockingKernel: a state must be a 1-D array of float64")
     return view.shape[0]
@@ -654,14 +650,20 @@ cdef class DockingKernel:
         """:meth:`evaluate` in ``mode`` as ``fun(t, x)``, a solver's right-hand side."""
         return ModeRhs(self, mode)
 
-    def recent_guards(self, double t, x, mode):
-        """The guard values (a copy) that :meth:`evaluate` left at ``t`` on the array ``x``
-        (by identity) in the array ``mode`` (by identity), among the last four; None if none."""
+    cdef int _kept(self, double t, object x, object mode) noexcept:
+        """The ring's slot of the evaluation at ``t`` on the array ``x`` in the array ``mode``
+        (both by identity), -1 if none of the last RING is."""
         cdef int i
         for i in range(RING):
             if self._ring_x[i] is x and self._ring_t[i] == t and self._ring_mode[i] is mode:
-                return np.array(self._ring_g[i])
-        return None
+                return i
+        return -1
+
+    def recent_guards(self, double t, x, mode):
+        """The guard values (a copy) that :meth:`evaluate` left at ``t`` on the array ``x``
+        (by identity) in the array ``mode`` (by identity), among the last four; None if none."""
+        cdef int i = self._kept(t, x, mode)
+        return None if i < 0 else np.array(self._ring_g[i])
 
     def crossings(self, double t, x, mode, const Py_ssize_t[::1] index, const double[::1] sign,
                   const double[::1] shift, double[::1] g):
@@ -680,10 +682,8 @@ cdef class DockingKernel:
         for i in range(n):
             if not 0 <= index[i] < n_guard:
                 raise ValueError(f"DockingKernel.crossings: index must be in [0, {n_guard - 1}]")
-        for k in range(RING):
-            if self._ring_x[k] is x and self._ring_t[k] == t and self._ring_mode[k] is mode:
-                break
-        else:
+        k = self._kept(t, x, mode)
+        if k < 0:
             return None
         crossed = []
         for i in range(n):
