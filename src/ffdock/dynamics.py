@@ -507,7 +507,8 @@ class RobotPass:
     ``computeAllTerms`` (M, h, the joint Jacobians and their time variation) and
     the frames' placements, and returns the tips' Jacobians and their time
     variations; :meth:`kinematics` runs the forward kinematics and the momentum only. The
-    compiled kernels read the results through the live views :attr:`M`,
+    compiled kernel runs the same passes itself, as calls bound to :attr:`q` and :attr:`v`
+    (:attr:`dynamics_calls`, :attr:`observation_calls`). The compiled kernels read the results through the live views :attr:`M`,
     :attr:`nle`, :attr:`base` and :attr:`tips`, which Pinocchio overwrites in place.
 
     Parameters
@@ -539,7 +540,10 @@ class RobotPass:
             partial(pin.computeJointJacobians, model, data),
             partial(pin.updateFramePlacements, model, data),
         )
-        """The pass of :meth:`observation`, as calls of no argument."""
+        """The pass of an observation (a sample, :meth:`ffdock._system.DockingKernel.series`),
+        as calls of no argument: the forward kinematics, the centroidal momentum and the
+        centre of mass (left in :attr:`hg` and :attr:`com`), the joints' Jacobians and the
+        frames' placements, without the dynamics."""
         self.kinetic_energy = partial(pin.computeKineticEnergy, model, data)
         """After it, a call that returns the robot's kinetic energy ``v^T M v / 2`` (J)."""
         self.frame_jacobians = self.jacobians[: len(robot.tip_frames)]
@@ -567,21 +571,6 @@ class RobotPass:
         for call in self.dynamics_calls:
             call()
         return tuple(get() for get in self.jacobians)
-
-    def observation(self, q: np.ndarray, v: np.ndarray) -> tuple[tuple[np.ndarray, ...], float]:
-        """Pass at ``(q, v)`` for what is observed there, without the dynamics
-        (:attr:`observation_calls`): the forward kinematics, the centroidal momentum and the
-        centre of mass (left in :attr:`hg` and :attr:`com`), the joints' Jacobians and the
-        frames' placements.
-
-        Returns the tips' Jacobians (6, nv) each, LOCAL_WORLD_ALIGNED, and the robot's kinetic
-        energy ``v^T M v / 2`` (J).
-        """
-        self.q[:], self.v[:] = q, v
-        for call in self.observation_calls:
-            call()
-        kinetic = self.kinetic_energy()
-        return tuple(get() for get in self.frame_jacobians), kinetic
 
     def tip_velocities(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Forward kinematics at ``(q, v)`` and the frames' placements (the tips' views); the

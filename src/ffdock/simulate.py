@@ -249,11 +249,13 @@ def _scipy_piece(
         reached[0] = t_end
         if progress is not None:
             progress(t_end)
-        if status or system.nfev > sv.max_nfev or speed(y_new) > V_RUNAWAY:
+        if not status and system.nfev > sv.max_nfev:
+            status = "budget"
+        elif not status and speed(y_new) > V_RUNAWAY:
+            status = "runaway"
+        if status:
             x_end = dense(t_end) if status == "switch" else y_new.copy()
-            if status:
-                return _Piece(t_end, x_end, status, fired, h_next=getattr(solver, "h_abs", None))
-            return _Piece(t_end, x_end, "budget" if system.nfev > sv.max_nfev else "runaway", fired)
+            return _Piece(t_end, x_end, status, fired, h_next=getattr(solver, "h_abs", None))
 
 
 def _cvode(method: str):
@@ -283,8 +285,7 @@ def _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress) -> _Piec
     """
     CVODE = _cvode(sv.method)
     mode, n_g = guards.mode, guards.index.size
-    v = system.part("robot").states
-    v = slice(v.start + system.robot.nv, v.stop)
+    speed = system.kernel.speed  # the robot's largest velocity in a state
     reached = [t]
 
     fun = system.rhs_in(mode)  # compiled, as the explicit methods' (_scipy_piece)
@@ -297,7 +298,7 @@ def _cvode_piece(system, guards, t, t_stop, x, sv, rec, last, progress) -> _Piec
 
     def eventsfn(s, y, out):
         out[:n_g] = guards(s, y)
-        out[n_g] = V_RUNAWAY - np.abs(y[v]).max()
+        out[n_g] = V_RUNAWAY - speed(y)
         out[n_g + 1] = sv.max_nfev - system.nfev + 0.5
         if progress is not None and s > reached[0]:
             reached[0] = s
@@ -514,19 +515,9 @@ def simulate(scenario: Scenario, *, progress=None, summary_only: bool = False, p
                     else:
                         rhs = partial(_contiguous_rhs, system.rhs, mode=mode)
                         piece = _scipy_piece(
-                            system,
-                            rhs,
-                            guards,
-                            t,
-                            t_stop,
-                            x,
-                            sv,
-                            rec,
-                            last,
-                            progress,
-                            reached,
-                            h_next,
-                        )
+                            system, rhs, guards, t, t_stop, x, sv, rec, last, progress, reached,
+                            first_step=h_next,
+                        )  # fmt: skip
                         h_next = piece.h_next
                 n_pieces += 1
                 nfev = system.nfev
