@@ -43,6 +43,16 @@ cdef inline double pad_force(double K_p, double R_p, double s, double s_dot) noe
     return -(K_p * s + R_p * s_dot)
 
 
+cdef inline double pad_energy(double K_p, double s) noexcept nogil:
+    """The pad's spring's stored energy ``K_p s^2 / 2``, J."""
+    return 0.5 * K_p * s * s
+
+
+cdef inline double pad_dissipation(double R_p, double s_dot) noexcept nogil:
+    """The power the pad's damper dissipates, ``R_p s_dot^2``, W."""
+    return R_p * s_dot * s_dot
+
+
 def _finite(name, value):
     x = float(value)
     if not isfinite(x):
@@ -158,8 +168,9 @@ cdef class ContactLaw:
         out.dissipation = out.power = 0.0
         if active:
             tangential = pad_force(self.K_p, self.R_p, g.slip, g.slip_dot)
-            potential += 0.5 * self.K_p * g.slip * g.slip
-            out.dissipation = (normal - spring) * g.delta_dot + self.R_p * g.slip_dot * g.slip_dot
+            potential += pad_energy(self.K_p, g.slip)
+            out.dissipation = ((normal - spring) * g.delta_dot
+                               + pad_dissipation(self.R_p, g.slip_dot))
             out.power = normal * g.delta_dot - tangential * g.slip_dot
         else:
             potential = 0.0
@@ -212,8 +223,8 @@ cdef class ContactLaw:
                 s_dot = g.slip_dot - v
                 f.slip_velocity, f.distance_rate = v, d * v
                 f.friction = self.mu_k * normal * d * v
-            potential += 0.5 * self.K_p * s * s
-            out.dissipation = (normal - spring) * g.delta_dot + self.R_p * s_dot * s_dot
+            potential += pad_energy(self.K_p, s)
+            out.dissipation = (normal - spring) * g.delta_dot + pad_dissipation(self.R_p, s_dot)
             out.power = normal * g.delta_dot - tangential * g.slip_dot
         else:
             potential = 0.0
