@@ -42,7 +42,7 @@ from hatchling.builders.hooks.plugin.interface import BuildHookInterface
 PACKAGE = Path("src", "ffdock")
 #: The compiled modules, in the order they cimport one another.
 EXTENSIONS = (
-    "_grasp", "_limits", "_impedance", "_transpose", "_system", "_kernel", "_forces", "_paths",
+    "_rotation", "_grasp", "_limits", "_impedance", "_transpose", "_system", "_kernel", "_forces", "_paths",
     "_attitude",
 )  # fmt: skip
 #: What compiling them needs (Cython; setuptools' build_ext; SciPy's cython_lapack.pxd), asked

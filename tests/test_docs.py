@@ -65,6 +65,7 @@ PUBLIC = {
     "ffdock.path_end": "api/paths.html",
     "ffdock.capture": "api/capture.html",
     "ffdock.plots_capture": "api/capture.html",
+    "ffdock.plots_space": "api/plots.html",
     "ffdock.matching": "api/capture.html",
 }  # fmt: skip
 

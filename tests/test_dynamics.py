@@ -467,9 +467,17 @@ def _paper_urdf():
 
 
 def test_root_not_planar_is_named(tmp_path):
+    # A floating root is read as one (a robot in space), unless the caller asks for a plane.
     path = _write(tmp_path, _paper_urdf().replace('type="planar"', 'type="floating"'))
+    assert ffdock.load_robot(path).root == "floating"
     with pytest.raises(
         ffdock.ModelError, match=r"robot\.urdf: root joint 'base_joint' is JointModelFreeFlyer"
+    ):
+        ffdock.load_robot(path, root="planar")
+    # Any other root: the default expects a planar one and names what it found.
+    path = _write(tmp_path, _paper_urdf().replace('type="planar"', 'type="continuous"'))
+    with pytest.raises(
+        ffdock.ModelError, match=r"robot\.urdf: root joint 'base_joint' is JointModelRUBZ"
     ):
         ffdock.load_robot(path)
 

@@ -60,6 +60,14 @@ def scenario_file(text, named=None):
     return build
 
 
+def _arm_out_of_plane(text: str) -> str:
+    """The paper's robot on a floating root with its right shoulder's axis along y: an arm
+    that moves its tip out of the base's x-y plane, which the plane's controller cannot do."""
+    text = text.replace('type="planar"', 'type="floating"')
+    head, tail = text.split('<joint name="right_shoulder"', 1)
+    return head + '<joint name="right_shoulder"' + tail.replace('xyz="0 0 1"', 'xyz="0 1 0"', 1)
+
+
 def urdf_file(edit):
     """A case: a copy of the paper's URDF changed by ``edit(text)``, used by a scenario."""
 
@@ -147,7 +155,7 @@ BAD_INPUTS = {
         urdf_file(lambda t: t.replace("<robot ", "<sdf ").replace("</robot>", "</sdf>")),
         "<sdf>",
     ),
-    "URDF floating root": (urdf_file(sub('type="planar"', 'type="floating"')), "planar"),
+    "URDF floating root, arm out of its plane": (urdf_file(_arm_out_of_plane), "x-y plane"),
     "URDF fixed root": (urdf_file(sub('type="planar"', 'type="fixed"')), "planar"),
     "URDF tip frame missing": (urdf_file(sub('"right_tip"', '"right_hand"', 2)), "right_tip"),
     "URDF zero mass": (urdf_file(sub('<mass value="15.68"/>', '<mass value="0"/>')), "mass"),
@@ -310,7 +318,7 @@ def test_signed_force_limit_message_explains_the_magnitude(tmp_path):
 def test_errors_from_a_fresh_process_are_one_line_without_traceback(tmp_path):
     # Not in-process: what a user sees, including anything a C++ library prints.
     bad_urdf = tmp_path / "robot.urdf"
-    bad_urdf.write_text(PAPER_URDF.replace('type="planar"', 'type="floating"'))
+    bad_urdf.write_text(_arm_out_of_plane(PAPER_URDF))
     scenario = tmp_path / "s.toml"
     scenario.write_text('[robot]\nurdf = "robot.urdf"\n')
     cases = [

@@ -40,6 +40,7 @@ cdef class ControlLoop:
     # subclass with its own solve, books and stored energies.
     cdef readonly int nv, nb, n_arms, d, n_u
     cdef bint planar
+    cdef bint floating                # a free-flying root (nb = 6): see ffdock._rotation
     cdef tuple arms
     cdef const double[:, :] M
     cdef const double[:] nle, base
@@ -57,6 +58,7 @@ cdef class ControlLoop:
     cdef readonly object tau          # generalised actuator force of the last solve, (nv,)
     cdef double[::1] tau_ext          # generalised forces other parts put on the robot, (nv,)
     cdef double[::1] _tau
+    cdef double heading(self, const double[::1] x) noexcept
     cdef int factor(self) except -1
     cdef void configuration_rate(self, const double[::1] x, double[::1] dx) noexcept
     cdef int tip_positions(self) except -1

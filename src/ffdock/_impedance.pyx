@@ -57,6 +57,8 @@ from cpython.mem cimport PyMem_Free, PyMem_Malloc
 from libc.math cimport cos, sin
 from scipy.linalg.cython_lapack cimport dgesv, dpotrf, dpotrs
 
+from ffdock._rotation cimport rv_heading, rv_matrix, rv_rate
+
 import numpy as np
 
 
@@ -277,7 +279,8 @@ cdef class ControlLoop:
     nv, nb : int
         Robot velocity size and root (base) velocity size.
     planar : bool
-        Planar root ``(x, y, phi)`` (else a prismatic one).
+        Planar root ``(x, y, phi)`` (else a prismatic one, or with ``nb = 6`` a free-flying
+        one, ``(x, y, z, theta)``: its rotation vector, :mod:`ffdock._rotation`).
     M, nle : array_like
         Views of ``data.M`` (its upper triangle is read) and ``data.nle``.
     base : array_like
@@ -298,6 +301,7 @@ cdef class ControlLoop:
                  alphas):
         name = type(self).__name__
         self.nv, self.nb, self.planar, self.n_arms = nv, nb, planar, len(arms)
+        self.floating = nb == 6
         self.M, self.nle, self.base, self.tips, self.arms = M, nle, base, tips, arms
         if not arms or len(tips) != len(arms) or len(alphas) != len(arms):
             raise ValueError(f"{name}: expected one tip and one alpha per arm, at least one arm")
@@ -352,16 +356,32 @@ cdef class ControlLoop:
                 f"mass matrix not positive definite (LAPACK dpotrf info {info})")
         return 0
 
+    cdef double heading(self, const double[::1] x) noexcept:
+        """The base's angle in the x-y plane of the state ``x``: the planar root's ``phi``; a
+        free-flying root's heading (:func:`ffdock._rotation.heading`); 0 for a prismatic one."""
+        if self.floating:
+            return rv_heading(&x[3])
+        return x[2] if self.planar else 0.0
+
     cdef void configuration_rate(self, const double[::1] x, double[::1] dx) noexcept:
         """The configuration's rate into ``dx[:nv]``: the planar root's position turns its
-        base-frame velocity into the world, every other coordinate's rate is its velocity."""
-        cdef int j = 0, nv = self.nv
+        base-frame velocity into the world; a free-flying root's too, and its rotation
+        vector's rate is ``J_r^-1 omega`` (:mod:`ffdock._rotation`); every other coordinate's
+        rate is its velocity."""
+        cdef int i, j = 0, nv = self.nv
         cdef double phi
+        cdef double R[9]
         if self.planar:
             phi = x[2]
             dx[0] = cos(phi) * x[nv] - sin(phi) * x[nv + 1]
             dx[1] = sin(phi) * x[nv] + cos(phi) * x[nv + 1]
             j = 2
+        elif self.floating:
+            rv_matrix(&x[3], R)
+            for i in range(3):
+                dx[i] = R[3 * i] * x[nv] + R[3 * i + 1] * x[nv + 1] + R[3 * i + 2] * x[nv + 2]
+            rv_rate(&x[3], &x[nv + 3], &dx[3])
+            j = 6
         while j < nv:
             dx[j] = x[nv + j]
             j += 1
@@ -487,7 +507,7 @@ cdef class LoopKernel(ControlLoop):
         cdef int nv = self.nv, nb = self.nb, d = self.d, n_u = self.n_u, nrhs = 1 + n_u
         cdef int i, j, k, r, c, cc, off, info = 0, one = 1
         cdef char lower = b"L"
-        cdef double s, d_k, n_M_bq, phi = x[2] if self.planar else 0.0
+        cdef double s, d_k, n_M_bq, phi = self.heading(x)
         cdef double n_M_C[2]
         cdef double[::1, :] L = self.L, B = self.B, H = self.H
         cdef double[::1] nu = self.nu
@@ -583,7 +603,7 @@ cdef class LoopKernel(ControlLoop):
         """Every arm's stored energies after :meth:`kinematics`, without the solve
         (:meth:`ImpedanceArm.stored_energy`); arm ``k``'s go to ``stored + stored_offsets[k]``."""
         cdef int k, i, d = self.d
-        cdef double phi = x[2] if self.planar else 0.0
+        cdef double phi = self.heading(x)
         cdef ImpedanceArm arm
         cdef double base[2]
         base[0] = self.base[0]

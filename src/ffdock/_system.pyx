@@ -36,6 +36,8 @@ forces by :class:`ffdock._forces.WrenchBlock`.
 
 from libc.math cimport cos, sin
 
+from ffdock._rotation cimport rv_matrix, rv_quaternion
+
 import numpy as np
 
 from ffdock._grasp cimport ContactLaw, ContactTerms, Face, FrictionTerms, Geometry, RigidBody
@@ -172,7 +174,7 @@ cdef class RobotBlock(Block):
 
     @property
     def PORTS(self):
-        cdef int joints = self.loop.nv - 3
+        cdef int joints = self.loop.nv - self.loop.nb
         return (
             ("publish", "sets", "tip.pos", 2, True),
             ("publish", "sets", "tip.vel", 2, True),
@@ -196,25 +198,40 @@ cdef class RobotBlock(Block):
         self.loop.vel = signals[self.tip_vel_at:self.tip_vel_at + n]
 
     cdef void configuration(self, const double[::1] x, double[::1] q) noexcept:
-        """Pinocchio's ``q`` (nq,) of the robot's state: the planar root's angle as (cos, sin)."""
-        cdef int j, nv = self.loop.nv
-        q[0], q[1], q[2], q[3] = x[0], x[1], cos(x[2]), sin(x[2])
-        for j in range(3, nv):
+        """Pinocchio's ``q`` (nq,) of the robot's state: the planar root's angle as (cos, sin); a
+        free-flying root's rotation vector as its unit quaternion (:mod:`ffdock._rotation`)."""
+        cdef int j, nv = self.loop.nv, nb = self.loop.nb
+        if self.loop.floating:
+            q[0], q[1], q[2] = x[0], x[1], x[2]
+            rv_quaternion(&x[3], &q[3])
+        else:
+            q[0], q[1], q[2], q[3] = x[0], x[1], cos(x[2]), sin(x[2])
+        for j in range(nb, nv):
             q[j + 1] = x[j]
 
     cdef void _state(self, Evaluation ev) noexcept:
-        """The robot's state as its signals: the planar root's velocity ``v`` (its own frame)
-        turned into the world's, as :func:`ffdock.dynamics.configuration_rate` does."""
-        cdef int j, nv = self.loop.nv
+        """The robot's state as its signals: the root's velocity ``v`` (its own frame) turned
+        into the world's, as :func:`ffdock.dynamics.configuration_rate` does; a free-flying
+        root's pose and twist in the x-y plane (its heading, its rate of turn about z)."""
+        cdef int i, j, k, nv = self.loop.nv, nb = self.loop.nb
         cdef double c = cos(ev.x[2]), s = sin(ev.x[2])
+        cdef double R[9]
         cdef double* sig = &ev.signals[0]
         sig[self.base_at], sig[self.base_at + 1] = ev.x[0], ev.x[1]
-        sig[self.base_at + 2] = ev.x[2]
-        sig[self.base_twist_at] = c * ev.x[nv] - s * ev.x[nv + 1]
-        sig[self.base_twist_at + 1] = s * ev.x[nv] + c * ev.x[nv + 1]
-        sig[self.base_twist_at + 2] = ev.x[nv + 2]
-        for j in range(3, nv):
-            sig[self.joints_at + j - 3], sig[self.rates_at + j - 3] = ev.x[j], ev.x[nv + j]
+        if self.loop.floating:
+            rv_matrix(&ev.x[3], R)
+            sig[self.base_at + 2] = self.loop.heading(ev.x)
+            for i in range(3):  # the world's x and y of R v_linear, then z of R omega
+                k = nv if i < 2 else nv + 3
+                sig[self.base_twist_at + i] = (R[3 * i] * ev.x[k] + R[3 * i + 1] * ev.x[k + 1]
+                                               + R[3 * i + 2] * ev.x[k + 2])
+        else:
+            sig[self.base_at + 2] = ev.x[2]
+            sig[self.base_twist_at] = c * ev.x[nv] - s * ev.x[nv + 1]
+            sig[self.base_twist_at + 1] = s * ev.x[nv] + c * ev.x[nv + 1]
+            sig[self.base_twist_at + 2] = ev.x[nv + 2]
+        for j in range(nb, nv):
+            sig[self.joints_at + j - nb], sig[self.rates_at + j - nb] = ev.x[j], ev.x[nv + j]
 
     cdef int publish(self, Evaluation ev) except -1:
         cdef int k

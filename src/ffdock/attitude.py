@@ -309,7 +309,14 @@ def base_inertia(robot: dy.Robot, q: np.ndarray, joint: str) -> float:
 def rotor_index(robot, params) -> int | None:
     """The velocity index of the robot's momentum wheel (``[attitude] joint``), None if it has
     none; a law other than ``"none"`` needs one. Sets the rotor's inertia to
-    ``[attitude] rotor_inertia`` if that is given (``set_rotor_inertia``)."""
+    ``[attitude] rotor_inertia`` if that is given (``set_rotor_inertia``). A free-flying
+    robot takes no wheel law: one wheel turns a base in space about one of its three axes."""
+    if getattr(robot, "floating", False) and params.law != "none":
+        raise InputError(
+            "attitude.law",
+            f"is {params.law!r} on a free-flying robot",
+            'expected "none": a robot in space needs three wheels, and ffdock has one (not yet)',
+        )
     if not has_rotor(robot, params):
         if params.law != "none":
             raise InputError(

@@ -382,7 +382,7 @@ def run_warnings(
             )
     if not t.size:
         return out
-    links = link_segments(system.robot, result.q, result.tip, joints)
+    links = link_segments(system.robot, result.q, result.tip[..., :2], joints)
     n = len(links)
     for a in range(n):
         for b in range(a + 1, n):

@@ -10,6 +10,8 @@ which states' rates it reads).
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
+from scipy.spatial.transform import Rotation
 
 from . import dynamics as dy
 from .capture import phase_labels
@@ -136,6 +138,10 @@ def collect(
     pose, twist = X[:, obj.start : obj.start + 3], X[:, obj.start + 3 : obj.start + 6]
     mom_obj = object_momentum(sc.object, pose, twist)
     mom_robot, tip = samples["momentum"], samples["tip"]
+    tip_ref, base, space = system.reference_position(t, X), qm[:, :3], {}
+    if robot.floating:  # a run in space: its poses and momenta in three dimensions
+        tip, tip_ref, base, mom_obj, space = _in_space(system, q, qm, pose, tip_ref, mom_obj)
+        mom_robot = samples["momentum_3d"]
     energy, power = _books(system, X, dX, outputs, samples["kinetic"], twist, rates)
     phase = phase_labels(system.scenario.path, t, np.array(PHASES, dtype="<U5")[modes[:, 0]])
     return Result(
@@ -147,9 +153,9 @@ def collect(
         phase=_frozen(phase),
         state=_frozen(X),
         q=_frozen(q),
-        base=_frozen(qm[:, :3]),
+        base=_frozen(base),
         tip=_frozen(tip),
-        tip_ref=_frozen(system.reference_position(t, X)),
+        tip_ref=_frozen(tip_ref),
         force=series["contact.normal"],
         tangential=series["contact.tangential"],
         compression=series["contact.compression"],
@@ -170,4 +176,31 @@ def collect(
         nfev=nfev,
         n_pieces=n_pieces,
         wall_time_s=wall_time_s,
+        **{name: _frozen(value) for name, value in space.items()},
     )
+
+
+def _in_space(system: DockingSystem, q, qm, pose, tip_ref, mom_obj):
+    """A free-flying robot's run in three dimensions: the tips in space (N, n_arms, 3), their
+    references in the plane z = 0, the base's pose in the plane (x, y and its heading,
+    unwrapped), the object's planar momentum as ``(p, L)`` (N, 6), and the poses as positions
+    and quaternions (N, 7): ``base_pose`` (Pinocchio's) and ``obj_pose`` (the plane's object,
+    turned about z)."""
+    robot = system.robot
+    model, data = robot.model, robot.data()
+    tip = np.empty((q.shape[0], system.n_arms, 3))
+    for i, qi in enumerate(q):
+        pin.framesForwardKinematics(model, data, qi)
+        for k, f in enumerate(robot.tip_frames):
+            tip[i, k] = data.oMf[f].translation
+    heading = Rotation.from_quat(q[:, 3:7]).as_matrix()
+    base = np.column_stack([qm[:, :2], np.unwrap(np.arctan2(heading[:, 1, 0], heading[:, 0, 0]))])
+    zeros = np.zeros(pose.shape[0])
+    turn = Rotation.from_rotvec(np.column_stack([zeros, zeros, pose[:, 2]])).as_quat()
+    momentum = np.column_stack([mom_obj[:, :2], zeros, zeros, zeros, mom_obj[:, 2]])
+    space = {
+        "base_pose": q[:, :7],
+        "obj_pose": np.column_stack([pose[:, :2], zeros, turn]),
+    }
+    tip_ref = np.concatenate([tip_ref, np.zeros((*tip_ref.shape[:2], 1))], axis=2)
+    return tip, tip_ref, base, momentum, space

@@ -24,9 +24,62 @@ if TYPE_CHECKING:
     from .system import DockingSystem
 
 __all__ = [
-    "BODY_BOOKS", "BOOK_TOTALS", "DOMAINS", "SUMMARY_POWERS", "arm_books", "book_series",
-    "csv_columns", "energy_columns", "part_books", "power_series", "rotor_columns",
+    "BODY_BOOKS", "BOOK_TOTALS", "DOMAINS", "SERIES", "SPACE_SERIES", "SUMMARY_POWERS",
+    "arm_books", "book_series", "csv_columns", "energy_columns", "part_books", "power_series",
+    "rotor_columns", "series_table",
 ]  # fmt: skip
+
+#: The time-major arrays of a :class:`~ffdock.result.Result` besides its
+#: :attr:`~ffdock.result.Result.series`, as
+#: ``trajectory.npz`` stores them: name -> (shape, unit, what it is). ``N`` samples,
+#: ``n_arms`` arms; the table its docstring lists.
+SERIES = {
+    "t": ("(N,)", "s", "sample times"),
+    "phase": ("(N,)", "-", 'the phase, "grasp", "dock" or "hold"'),
+    "state": ("(N, n_state)", "SI", "the full state, laid out as the system's parts"),
+    "q": ("(N, nq)", "m, rad", "Pinocchio's configurations of the robot"),
+    "base": ("(N, 3)", "m, m, rad",
+             "the base pose in the plane (X_CM, Y_CM, phi; in space phi is its heading)"),
+    "tip": ("(N, n_arms, 2)", "m", "the tips' positions (N, n_arms, 3) in space"),
+    "tip_ref": ("(N, n_arms, 2)", "m", "the tips' reference positions (N, n_arms, 3) in space"),
+    "force": ("(N, n_arms)", "N", "the normal (gripping) forces"),
+    "tangential": ("(N, n_arms)", "N", "the pads' forces along the faces' tangents"),
+    "compression": ("(N, n_arms)", "m", "the compressions (negative: tip off the face)"),
+    "gamma": ("(N, n_arms)", "-", "the force-limit law's foundation gains (Eq 14)"),
+    "obj": ("(N, 3)", "m, m, rad", "the object's pose"),
+    "momentum": ("(N, 3)", "kg m/s, kg m/s, kg m^2/s",
+                 "p_x, p_y and L_z about the world origin, robot and object (in space (N, 6): "
+                 "p, then L)"),
+    "momentum_object": ("(N, 3)", "kg m/s, kg m/s, kg m^2/s",
+                        "the object's own p_x, p_y, L_z (in space (N, 6))"),
+}  # fmt: skip
+
+#: The arrays a run on a free-flying root adds (:attr:`ffdock.result.Result.spatial`); there :data:`SERIES`'
+#: ``tip`` and ``tip_ref`` are (N, n_arms, 3) and ``momentum`` and ``momentum_object``
+#: (N, 6), ``(p_x, p_y, p_z, L_x, L_y, L_z)``.
+SPACE_SERIES = {
+    "base_pose": ("(N, 7)", "m, -", "the base's position and unit quaternion (x, y, z, w)"),
+    "obj_pose": ("(N, 7)", "m, -", "the object's position and unit quaternion (x, y, z, w)"),
+}  # fmt: skip
+
+
+def series_table() -> str:
+    """The list of :data:`SERIES` and the mappings of series, shape and unit, for
+    :class:`~ffdock.result.Result`'s docstring."""
+    rows = [
+        f"- ``{name}`` {shape}, {unit}: {what}." for name, (shape, unit, what) in SERIES.items()
+    ]
+    rows += [
+        f"- ``{name}`` {shape}, {unit}: {what}; a run in space only (:attr:`ffdock.result.Result.spatial`)."
+        for name, (shape, unit, what) in SPACE_SERIES.items()
+    ]
+    rows += [
+        '- ``series["<part>.<output>"]`` (N, n_arms) for a part of each arm, (N,) for one of'
+        " no arm, SI: every output of every part.",
+        "- ``energy[<book>]`` (N,), J: the energy books; ``power[<book>]`` (N,), W: their rates.",
+    ]
+    return "\n".join(rows)
+
 
 #: The two domains whose energy books close separately (:mod:`ffdock.books`).
 DOMAINS = DOMAIN_NAMES
@@ -74,7 +127,9 @@ def power_series(tip: str, book: Book) -> str:
     return f"{book.power}_{tip}" if tip else book.power
 
 
-def csv_columns(labels: tuple[str, ...]) -> list[tuple[str, Callable[[Result], np.ndarray]]]:
+def csv_columns(
+    labels: tuple[str, ...], *, spatial: bool = False
+) -> list[tuple[str, Callable[[Result], np.ndarray]]]:
     """The columns of ``trajectory.csv`` for arms with these labels: (name, series of a Result).
 
     ``t, phase``; per arm its reference and actual tip ``x_ref_<a>, y_ref_<a>, x_<a>,
@@ -82,6 +137,12 @@ def csv_columns(labels: tuple[str, ...]) -> list[tuple[str, Callable[[Result], n
     ``gamma_<a>`` (force-limit law); the base pose ``base_x, base_y, base_phi``; the
     object's ``obj_x, obj_y, obj_phi``; the total momentum ``p_x, p_y, L_z``. For the
     paper's two arms labelled R and L: 23 columns.
+
+    A run in space (``spatial``, :attr:`ffdock.result.Result.spatial`) adds each tip's
+    ``z_ref_<a>`` and ``z_<a>``, gives the poses as positions and unit quaternions
+    (``base_x, base_y, base_z, base_qx, base_qy, base_qz, base_qw``, the object's ``obj_...``
+    likewise) and the momentum as 3-vectors ``p_x, p_y, p_z, L_x, L_y, L_z``: 38 columns for
+    two arms.
     """
 
     def col(name: str, k: int, j: int | None = None):
@@ -89,19 +150,23 @@ def csv_columns(labels: tuple[str, ...]) -> list[tuple[str, Callable[[Result], n
             return lambda r: getattr(r, name)[:, k]
         return lambda r: getattr(r, name)[:, k, j]
 
+    axes = ("x", "y", "z") if spatial else ("x", "y")
     columns = [("t", lambda r: r.t), ("phase", lambda r: r.phase)]
     for k, a in enumerate(labels):
-        columns += [
-            (f"x_ref_{a}", col("tip_ref", k, 0)),
-            (f"y_ref_{a}", col("tip_ref", k, 1)),
-            (f"x_{a}", col("tip", k, 0)),
-            (f"y_{a}", col("tip", k, 1)),
-        ]
+        columns += [(f"{c}_ref_{a}", col("tip_ref", k, j)) for j, c in enumerate(axes)]
+        columns += [(f"{c}_{a}", col("tip", k, j)) for j, c in enumerate(axes)]
     columns += [(f"F_{a}", col("force", k)) for k, a in enumerate(labels)]
     columns += [(f"gamma_{a}", col("gamma", k)) for k, a in enumerate(labels)]
-    for group, names in (("base", ("base_x", "base_y", "base_phi")),
-                         ("obj", ("obj_x", "obj_y", "obj_phi")),
-                         ("momentum", ("p_x", "p_y", "L_z"))):  # fmt: skip
+    if spatial:
+        pose = ("x", "y", "z", "qx", "qy", "qz", "qw")
+        groups = (("base_pose", tuple(f"base_{c}" for c in pose)),
+                  ("obj_pose", tuple(f"obj_{c}" for c in pose)),
+                  ("momentum", ("p_x", "p_y", "p_z", "L_x", "L_y", "L_z")))  # fmt: skip
+    else:
+        groups = (("base", ("base_x", "base_y", "base_phi")),
+                  ("obj", ("obj_x", "obj_y", "obj_phi")),
+                  ("momentum", ("p_x", "p_y", "L_z")))  # fmt: skip
+    for group, names in groups:
         columns += [(name, col(group, j)) for j, name in enumerate(names)]
     return columns
 

@@ -1,4 +1,4 @@
-"""Exact free-floating kinematics and dynamics of a planar space robot, through Pinocchio.
+"""Exact free-floating kinematics and dynamics of a space robot, through Pinocchio.
 
 A :class:`Robot` holds the ``pin.Model`` (``robot.model``) and what ffdock needs
 to know about it (which frames are the arm tips, which velocity indices belong
@@ -12,13 +12,17 @@ Three sets of coordinates appear, and every function says which it takes:
 ``q`` (``model.nq``)
     Pinocchio's configuration. For the planar root: ``(x, y, cos phi, sin phi)``
     followed by the joint angles in Pinocchio's joint order (``robot.joint_names``).
+    For the free-flying root (``floating``): ``(x, y, z)`` and the unit quaternion
+    ``(q_x, q_y, q_z, q_w)``, then the joint angles.
 ``qm`` (``model.nv``), the *paper's coordinates*
     Minimal coordinates: the base centre of mass ``(X_CM, Y_CM)`` and angle
     ``phi`` in the world frame, then the joint angles (same order). This is the
-    configuration that the integrator carries.
+    configuration that the integrator carries. For the free-flying root: ``(x, y, z)``
+    and the rotation vector ``theta`` of the base's orientation in the world,
+    ``R = exp([theta]x)``; the plane's ``(x, y, phi)`` is ``(x, y, 0, 0, 0, phi)``.
 ``v`` (``model.nv``)
-    Pinocchio's velocity. For the planar root the first three entries are the
-    base's linear and angular velocity **in the base frame**.
+    Pinocchio's velocity. For the planar and the free-flying roots the first three (six)
+    entries are the base's linear and angular velocity **in the base frame**.
 ``xi`` (``model.nv``), the *paper's generalised velocity*
     ``(X_CM dot, Y_CM dot, phi dot, theta dot...)`` with the base velocity in the
     world frame: ``xi = d(qm)/dt``. The two are related by ``v = T(phi) xi``,
@@ -30,15 +34,16 @@ world (inertial) frame ``{A}`` of the paper unless stated.
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from scipy.spatial.transform import Rotation
 
 from ._data import data_path
+from ._urdf_checks import check_inertia, check_planar_arms, check_urdf_text
 from .errors import InputError, ModelError, check_finite_array
 
 __all__ = [
@@ -58,6 +63,7 @@ __all__ = [
     "nonlinear_effects",
     "paper_from_q",
     "q_from_paper",
+    "recentre",
     "tip_jacobian",
     "tip_jacobian_time_derivative",
     "tip_position",
@@ -70,8 +76,14 @@ __all__ = [
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _EYE3 = np.eye(3)
 
-#: Root joint types ffdock understands, by Pinocchio's short name: task dimension.
-_ROOTS = {"planar": ("JointModelPlanar", 2), "prismatic": ("JointModelPX", 1)}
+#: Root joint types ffdock understands: Pinocchio's short name and the task dimension. A
+#: free-flying root's arms are controlled in the base's x-y plane for now: each must move its
+#: tip in that plane only.
+_ROOTS = {
+    "planar": ("JointModelPlanar", 2),
+    "prismatic": ("JointModelPX", 1),
+    "floating": ("JointModelFreeFlyer", 2),
+}
 
 #: Relative round-off allowed in a body's triangle inequality ``A + B >= C`` of its principal
 #: moments, a fraction of ``A + B + C``: far above ``eigvalsh``'s error (about 1e-15) and far
@@ -81,7 +93,7 @@ INERTIA_RTOL = 1e-9
 
 @dataclass(frozen=True, eq=False, slots=True)
 class Robot:
-    """A planar free-floating robot: the Pinocchio model and its arm bookkeeping.
+    """A free-floating robot: the Pinocchio model and its arm bookkeeping.
 
     Build one with :func:`load_robot`. Use ``robot.model`` for raw Pinocchio
     calls and ``robot.model.createData()`` (or :meth:`data`) for a workspace.
@@ -93,7 +105,8 @@ class Robot:
     source : str
         The URDF it was read from.
     root : str
-        ``"planar"`` (x, y, phi) or ``"prismatic"`` (x only, the one-DOF model).
+        ``"planar"`` (x, y, phi), ``"floating"`` (Pinocchio's free flyer: a pose in space) or
+        ``"prismatic"`` (x only, the one-DOF model).
     tips : tuple of str
         Names of the tip frames, one per arm, e.g. ``("right_tip", "left_tip")``.
     tip_frames : tuple of int
@@ -103,9 +116,9 @@ class Robot:
     joint_names : tuple of str
         Actuated joints in velocity order (``v[nb:]``).
     nb : int
-        Number of root (base) velocity coordinates: 3 planar, 1 prismatic.
+        Number of root (base) velocity coordinates: 3 planar, 6 floating, 1 prismatic.
     task_dim : int
-        Dimension of a tip's task space: 2 planar (x, y), 1 prismatic (x).
+        Dimension of a tip's task space: 2 planar and floating (x, y), 1 prismatic (x).
     """
 
     model: pin.Model
@@ -117,6 +130,11 @@ class Robot:
     joint_names: tuple[str, ...]
     nb: int
     task_dim: int
+
+    @property
+    def floating(self) -> bool:
+        """Whether the root is a free flyer (a pose in space, ``nb = 6``)."""
+        return self.root == "floating"
 
     @property
     def nq(self) -> int:
@@ -155,86 +173,11 @@ class Robot:
         return "\n".join(lines)
 
 
-def _check_urdf_text(path: Path) -> list[str]:
-    """Reject what Pinocchio would refuse with an unclear message, or silently accept.
-
-    Returns the tree's leaves: the links that are no joint's parent, in the file's order.
-    """
-    try:
-        tree = ET.parse(path)
-    except ET.ParseError as exc:
-        raise ModelError(
-            str(path), f"is not well-formed XML ({exc})", "expected a URDF file"
-        ) from None
-    root = tree.getroot()
-    if root.tag != "robot":
-        raise ModelError(str(path), f"top element is <{root.tag}>", "expected a URDF <robot>")
-    for link in root.iter("link"):
-        inertial = link.find("inertial")
-        if inertial is None:
-            continue
-        name = link.get("name", "?")
-        mass = inertial.find("mass")
-        try:
-            m = float(mass.get("value")) if mass is not None else float("nan")
-        except (TypeError, ValueError):
-            m = float("nan")
-        if not m > 0 or not np.isfinite(m):
-            raise ModelError(
-                f"{path}: link {name!r}",
-                f"mass is {mass.get('value') if mass is not None else None}",
-                "expected a finite mass > 0 kg",
-            )
-        inertia = inertial.find("inertia")
-        for key in ("ixx", "iyy", "izz"):
-            raw = inertia.get(key) if inertia is not None else None
-            try:
-                value = float(raw)
-            except (TypeError, ValueError):
-                value = float("nan")
-            if not value > 0 or not np.isfinite(value):
-                raise ModelError(
-                    f"{path}: link {name!r}",
-                    f"inertia {key} is {raw}",
-                    "expected a finite moment of inertia > 0 kg m^2",
-                )
-    parents = {
-        parent.get("link") for joint in root.iter("joint") for parent in joint.iter("parent")
-    }
-    return [link.get("name") for link in root.iter("link") if link.get("name") not in parents]
-
-
-def _check_inertia(path: Path, model, jid: int) -> None:
-    """Refuse joint ``jid``'s body (its link and the links fixed to it, as Pinocchio merges
-    them) unless its rotational inertia about its centre of mass is a rigid body's: symmetric,
-    positive definite, its principal moments (numpy's ``eigvalsh``) obeying ``A + B >= C``
-    within :data:`INERTIA_RTOL`. A body of zero mass and zero inertia (frame-only) passes."""
-    inertia = model.inertias[jid]
-    tensor = np.asarray(inertia.inertia, dtype=float)
-    if inertia.mass == 0 and not tensor.any():
-        return
-    moments = np.linalg.eigvalsh(0.5 * (tensor + tensor.T))
-    tol = INERTIA_RTOL * float(np.abs(moments).sum())
-    symmetric = np.allclose(tensor, tensor.T, rtol=0.0, atol=tol)
-    if symmetric and moments[0] > 0 and moments[0] + moments[1] >= moments[2] - tol:
-        return
-    body = next(
-        (f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == jid),
-        model.names[jid],
-    )
-    raise ModelError(
-        f"{path}: link {body!r}",
-        f"principal moments {', '.join(f'{m:.6g}' for m in moments)} kg m^2"
-        + ("" if symmetric else " (not symmetric)"),
-        "expected a rigid body's: all > 0 and A + B >= C (a thin disc: I_xx = I_yy = I_zz / 2)",
-    )
-
-
 def load_robot(
     path: str | Path | None = None,
     *,
     tips: Sequence[str] | None = None,
-    root: str = "planar",
+    root: str | None = None,
 ) -> Robot:
     """Load a free-floating robot from a URDF.
 
@@ -247,9 +190,11 @@ def load_robot(
         Names of the arm tip frames, one per arm, in arm order. Default: the
         tree's leaves (the links that are no joint's parent), in the order the
         file declares them.
-    root : {"planar", "prismatic"}
+    root : {"planar", "floating", "prismatic"}, optional
         Expected type of the root joint (from the ``world`` link): ``planar`` for
-        the space robot, ``prismatic`` (along x) for the one-DOF model of Fig 1.
+        the space robot in the plane, ``floating`` (URDF ``type="floating"``, Pinocchio's
+        free flyer) for one in space, ``prismatic`` (along x) for the one-DOF model of
+        Fig 1. Default: ``planar`` or ``floating``, whichever the file declares.
 
     Returns
     -------
@@ -261,17 +206,17 @@ def load_robot(
         The file is missing or malformed, the root joint is not of type ``root``,
         a tip frame is missing, a body has no positive mass or inertia, a body's inertia
         is not a rigid body's (not symmetric positive definite, or its principal moments
-        break the triangle inequality A + B >= C: :func:`_check_inertia`), a joint is
+        break the triangle inequality A + B >= C within :data:`INERTIA_RTOL`), a joint is
         not one-DOF revolute or prismatic, or an arm has fewer joints than its task
         dimension. The message names the file and the item.
     """
-    if root not in _ROOTS:
+    if root is not None and root not in _ROOTS:
         raise InputError("root", f"got {root!r}", f"expected one of {sorted(_ROOTS)}")
     path = Path(path) if path is not None else data_path("urdf", "dual_arm_free_flyer.urdf")
     try:
         if not path.is_file():
             raise ModelError(str(path), "no such file", "expected the path of a URDF file")
-        leaves = _check_urdf_text(path)
+        leaves = check_urdf_text(path)
     except OSError as exc:  # unreadable, a name too long, ...
         raise ModelError(
             str(path)[:200],
@@ -285,6 +230,10 @@ def load_robot(
         raise ModelError(
             str(path), f"Pinocchio cannot read it ({first})", "expected a valid URDF"
         ) from None
+    if root is None:
+        found = model.joints[1].shortname() if model.njoints > 1 else ""
+        root = "floating" if found == _ROOTS["floating"][0] else "planar"
+    model.gravity.setZero()  # in orbit: free fall; Pinocchio's default is -9.81 m/s^2 along z
     shortname, task_dim = _ROOTS[root]
     if model.njoints < 2 or model.joints[1].shortname() != shortname:
         found = model.joints[1].shortname() if model.njoints > 1 else "nothing"
@@ -308,7 +257,7 @@ def load_robot(
                 "moves a body of zero mass",
                 "expected every moving body to have a mass > 0 kg",
             )
-        _check_inertia(path, model, jid)
+        check_inertia(path, model, jid, INERTIA_RTOL)
     nb = model.nvs[1]
     tips = tuple(leaves if tips is None else tips)
     if not tips or len(set(tips)) != len(tips):
@@ -335,6 +284,8 @@ def load_robot(
         tip_frames.append(fid)
         arm_dofs.append(np.array([model.idx_vs[j] for j in chain], dtype=int))
     joint_names = tuple(model.names[j] for j in range(2, model.njoints))
+    if root == "floating":
+        check_planar_arms(path, model, tips, tip_frames)
     return Robot(
         model=model,
         source=str(path),
@@ -357,6 +308,12 @@ def configuration(robot: Robot, qm: np.ndarray) -> np.ndarray:
     if robot.root == "prismatic":
         return qm.copy()
     q = np.empty((*qm.shape[:-1], robot.nq))
+    if robot.floating:  # scipy's quaternion is scalar-last, Pinocchio's order
+        q[..., 0:3] = qm[..., 0:3]
+        theta = np.array(qm[..., 3:6]).reshape(-1, 3)  # a copy: scipy's must be writable
+        q[..., 3:7] = Rotation.from_rotvec(theta).as_quat().reshape((*qm.shape[:-1], 4))
+        q[..., 7:] = qm[..., 6:]
+        return q
     q[..., 0:2] = qm[..., 0:2]
     q[..., 2], q[..., 3] = np.cos(qm[..., 2]), np.sin(qm[..., 2])
     q[..., 4:] = qm[..., 3:]
@@ -364,14 +321,37 @@ def configuration(robot: Robot, qm: np.ndarray) -> np.ndarray:
 
 
 def minimal_coordinates(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """The paper's ``qm`` (nv,) from Pinocchio's ``q`` (nq,); phi in (-pi, pi]."""
+    """The paper's ``qm`` (nv,) from Pinocchio's ``q`` (nq,); phi in (-pi, pi], a free-flying
+    root's rotation vector of length at most pi."""
     if robot.root == "prismatic":
         return np.array(q, dtype=float)
     qm = np.empty(robot.nv)
+    if robot.floating:
+        qm[0:3] = q[0:3]
+        qm[3:6] = Rotation.from_quat(np.array(q[3:7])).as_rotvec()
+        qm[6:] = q[7:]
+        return qm
     qm[0:2] = q[0:2]
     qm[2] = np.arctan2(q[3], q[2])
     qm[3:] = q[4:]
     return qm
+
+
+def recentre(robot: Robot, qm: np.ndarray) -> bool:
+    """Re-centre a free-flying root's rotation vector in ``qm`` (nv,) in place; whether it did.
+
+    ``theta`` and ``theta (1 - 2 pi / |theta|)`` are the same rotation. The state's rate
+    ``J_r(theta)^-1 omega`` is regular for ``|theta| < 2 pi``: a piece starts with
+    ``|theta| <= pi`` (:func:`ffdock.simulate.simulate` calls this where each piece starts),
+    so that the base may turn by up to pi within a piece.
+    """
+    if not robot.floating:
+        return False
+    a = float(np.linalg.norm(qm[3:6]))
+    if a <= np.pi:
+        return False
+    qm[3:6] *= 1.0 - 2.0 * np.pi / a
+    return True
 
 
 def q_from_paper(
@@ -383,11 +363,14 @@ def q_from_paper(
     ----------
     base : sequence of float
         ``(X_CM, Y_CM, phi)`` in m, m, rad for the planar root; ``(x,)`` for the
-        prismatic one.
+        prismatic one. For the free-flying root ``(x, y, z, theta_x, theta_y, theta_z)``
+        (m, rotation vector in rad), or the plane's ``(x, y, phi)``: ``(x, y, 0, 0, 0, phi)``.
     joints : mapping or sequence
         Joint angles (rad) or displacements (m), by joint name, or a sequence in
         ``robot.joint_names`` order. A mapping must name every joint.
     """
+    if robot.floating and np.shape(base) == (3,):
+        base = [base[0], base[1], 0.0, 0.0, 0.0, base[2]]
     base = check_finite_array("base", base, (robot.nb,))
     if isinstance(joints, Mapping):
         unknown = set(joints) - set(robot.joint_names)
@@ -409,7 +392,8 @@ def paper_from_q(robot: Robot, q: np.ndarray) -> tuple[np.ndarray, dict[str, flo
     Returns
     -------
     base : numpy.ndarray
-        ``(X_CM, Y_CM, phi)`` in m, m, rad (phi in (-pi, pi]), or ``(x,)`` for the prismatic root.
+        ``(X_CM, Y_CM, phi)`` in m, m, rad (phi in (-pi, pi]), or ``(x,)`` for the prismatic
+        root, or ``(x, y, z, theta)`` for the free-flying one.
     joints : dict
         Joint angle (rad) or displacement (m) by joint name.
     """
@@ -418,7 +402,9 @@ def paper_from_q(robot: Robot, q: np.ndarray) -> tuple[np.ndarray, dict[str, flo
 
 
 def _base_rotation(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """R(phi) (2, 2) of a planar root from ``q``."""
+    """The base's rotation from ``q``: R(phi) (2, 2) of a planar root, R (3, 3) of a free flyer."""
+    if robot.floating:
+        return pin.Quaternion(np.asarray(q[3:7], dtype=float)).toRotationMatrix()
     c, s = q[2], q[3]
     return np.array([[c, -s], [s, c]])
 
@@ -426,16 +412,25 @@ def _base_rotation(robot: Robot, q: np.ndarray) -> np.ndarray:
 def velocity_map(robot: Robot, q: np.ndarray) -> np.ndarray:
     """T (nv, nv) with ``v = T @ xi``: world-frame base velocity to Pinocchio's base frame.
 
-    ``T = blockdiag(R(phi)^T, 1, I)`` for the planar root, the identity otherwise.
+    ``T = blockdiag(R(phi)^T, 1, I)`` for the planar root; ``blockdiag(R^T, J_r(theta), I)``
+    for the free-flying one (``J_r``: Pinocchio's ``Jexp3``, ``theta`` the rotation vector
+    of :func:`minimal_coordinates`); the identity otherwise.
     """
     T = np.eye(robot.nv)
     if robot.root == "planar":
         T[0:2, 0:2] = _base_rotation(robot, q).T
+    elif robot.floating:
+        R = _base_rotation(robot, q)
+        T[0:3, 0:3] = R.T
+        T[3:6, 3:6] = pin.Jexp3(pin.log3(R))
     return T
 
 
 def v_from_world(robot: Robot, q: np.ndarray, xi: np.ndarray) -> np.ndarray:
-    """Pinocchio's ``v`` from the paper's ``xi = (X_CM dot, Y_CM dot, phi dot, theta dot)``."""
+    """Pinocchio's ``v`` from the paper's ``xi = (X_CM dot, Y_CM dot, phi dot, theta dot)``
+    (a free flyer's: ``d(qm)/dt``, :func:`velocity_map`)."""
+    if robot.floating:
+        return velocity_map(robot, q) @ np.asarray(xi, dtype=float)
     v = np.array(xi, dtype=float)
     if robot.root == "planar":
         v[0:2] = _base_rotation(robot, q).T @ xi[0:2]
@@ -444,6 +439,8 @@ def v_from_world(robot: Robot, q: np.ndarray, xi: np.ndarray) -> np.ndarray:
 
 def world_from_v(robot: Robot, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """The paper's ``xi`` (base velocity in the world frame) from Pinocchio's ``v``."""
+    if robot.floating:
+        return configuration_rate(robot, minimal_coordinates(robot, q), v)
     xi = np.array(v, dtype=float)
     if robot.root == "planar":
         xi[0:2] = _base_rotation(robot, q) @ v[0:2]
@@ -451,12 +448,20 @@ def world_from_v(robot: Robot, q: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def configuration_rate(robot: Robot, qm: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``d(qm)/dt`` (nv,) from minimal coordinates and Pinocchio's ``v``; equals ``xi``."""
+    """``d(qm)/dt`` (nv,) from minimal coordinates and Pinocchio's ``v``; equals ``xi``.
+
+    A free flyer's position moves at ``R v_linear`` and its rotation vector at
+    ``J_r(theta)^-1 omega`` (Pinocchio's ``Jexp3``, solved: any ``|theta| < 2 pi``).
+    """
     xi = np.array(v, dtype=float)
     if robot.root == "planar":
         c, s = np.cos(qm[2]), np.sin(qm[2])
         xi[0] = c * v[0] - s * v[1]
         xi[1] = s * v[0] + c * v[1]
+    elif robot.floating:
+        theta = np.asarray(qm[3:6], dtype=float)
+        xi[0:3] = pin.exp3(theta) @ v[0:3]
+        xi[3:6] = np.linalg.solve(pin.Jexp3(theta), v[3:6])
     return xi
 
 
@@ -522,8 +527,12 @@ def tip_jacobian_time_derivative(
     pin.updateFramePlacements(robot.model, data)
     rows = _rows(robot)
     dJ = pin.getFrameJacobianTimeVariation(robot.model, data, fid, _LWA)[rows]
-    if not world or robot.root != "planar":
+    if not world or robot.root == "prismatic":
         return dJ
+    if robot.floating:
+        raise InputError(
+            "world", "is True for a free-flying root", "expected world=False (Pinocchio's v)"
+        )
     J = pin.getFrameJacobian(robot.model, data, fid, _LWA)[rows]
     T = velocity_map(robot, q)
     dT = np.zeros_like(T)

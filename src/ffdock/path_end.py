@@ -42,7 +42,7 @@ def path_end_pose(result: Result) -> np.ndarray | None:
     if result.status != "ok" or not t.size or t[-1] < tr.t_end * (1 - 1e-12):
         return None
     i0 = int(np.searchsorted(t, tr.t0))
-    start, end = result.tip_ref[i0], result.tip_ref[-1]  # (n_arms, 2)
+    start, end = result.tip_ref[i0, :, :2], result.tip_ref[-1, :, :2]  # (n_arms, 2): the plane
     c0, c1 = start.mean(axis=0), end.mean(axis=0)
     rotation = Rotation.identity()
     if start.shape[0] > 1:  # the plane's normal pins the axis (two tips span one line)

@@ -54,6 +54,7 @@ from .errors import InputError
 from .formats import DPI, FORMATS, check_format
 from .io import atomic_write_bytes
 from .plots_capture import capture_figures
+from .plots_space import space_figures
 
 __all__ = [
     "DPI", "FIGURES", "FORMATS", "check_format", "figure", "figures", "plot_all", "plot_attitude",
@@ -103,8 +104,8 @@ def _title(fig_no: int | None, text: str) -> str:
 
 def _start_end(ax, xy: np.ndarray, colour: str) -> None:
     """Start (open circle) and end (square) markers of a path ``xy`` (N, 2)."""
-    ax.plot(*xy[0], "o", color=colour, ms=7, mfc="white", mew=2, label="start")
-    ax.plot(*xy[-1], "s", color=colour, ms=7, label="end")
+    ax.plot(*xy[0, :2], "o", color=colour, ms=7, mfc="white", mew=2, label="start")
+    ax.plot(*xy[-1, :2], "s", color=colour, ms=7, label="end")
 
 
 @_styled
@@ -113,7 +114,7 @@ def _tip_path(result, k: int, fig_no: int | None):
     ax.plot(result.tip_ref[:, k, 0], result.tip_ref[:, k, 1], "k--", lw=1.2, label="reference")
     ax.plot(result.tip[:, k, 0], result.tip[:, k, 1], color=_colour(k), lw=1.8, label="actual")
     _start_end(ax, result.tip[:, k], _colour(k))
-    ax.plot(*result.tip_ref[-1, k], "k+", ms=10, mew=1.5, label="end, reference")
+    ax.plot(*result.tip_ref[-1, k, :2], "k+", ms=10, mew=1.5, label="end, reference")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set(xlabel="X tip (m)", ylabel="Y tip (m)")
     ax.set_title(_title(fig_no, f"reference and actual tip path, {result.tips[k]}"), loc="left")
@@ -257,11 +258,18 @@ def _momentum(result):
     def label(x: str) -> str:
         return f"{x} - {x}(0)" + (f" - J_{x[-1]}" if less else "")
 
-    p, p_scale = _scaled(d[:, :2])
-    L, L_scale = _scaled(d[:, 2])
-    lin.plot(result.t, p[:, 0], color="tab:blue", lw=1.5, label=label("p_x"))
-    lin.plot(result.t, p[:, 1], color="tab:red", ls="--", lw=1.5, label=label("p_y"))
-    ang.plot(result.t, L, color="0.2", lw=1.5, label=label("L_z") + ", about the origin")
+    k = 3 if result.spatial else 2  # the linear entries, then the angular ones
+    p, p_scale = _scaled(d[:, :k])
+    L, L_scale = _scaled(d[:, k:])
+    styles = (("tab:blue", "-"), ("tab:red", "--"), ("tab:green", ":"))
+    for c in range(k):
+        lin.plot(result.t, p[:, c], color=styles[c][0], ls=styles[c][1], lw=1.5,
+                 label=label(f"p_{'xyz'[c]}"))  # fmt: skip
+    names = ("L_x", "L_y", "L_z") if result.spatial else ("L_z",)
+    for c, name in enumerate(names):
+        colour, style = ("0.2", "-") if name == "L_z" else styles[c]
+        ang.plot(result.t, L[:, c], color=colour, ls=style, lw=1.5,
+                 label=label(name) + ", about the origin")  # fmt: skip
     drift = result.momentum_drift()
     what = "less the impulse J of the forces from outside" if less else "change since t = 0"
     fig.suptitle(
@@ -288,8 +296,8 @@ def _object_path(result):
               for k, tip in enumerate(result.tips)]  # fmt: skip
     for xy, colour, style, width, label in paths:
         ax.plot(xy[:, 0], xy[:, 1], color=colour, ls=style, lw=width, label=label)
-        ax.plot(*xy[0], "o", color=colour, ms=6, mfc="white", mew=1.5)
-        ax.plot(*xy[-1], "s", color=colour, ms=6)
+        ax.plot(*xy[0, :2], "o", color=colour, ms=6, mfc="white", mew=1.5)
+        ax.plot(*xy[-1, :2], "s", color=colour, ms=6)
     ax.plot([], [], "o", color="k", mfc="white", mew=1.5, label="start (t = 0)")
     ax.plot([], [], "s", color="k", label=f"end (t = {result.t[-1]:.2f} s)")
     ax.set(xlabel="X (m)", ylabel="Y (m)", title="Object, base and tip paths")
@@ -538,7 +546,10 @@ def figures(result) -> dict[str, Callable]:
             else:
                 makers[name] = lambda r, k=k, n=n, a=shift // 2 - 1: _tip_coordinate(r, k, a, n)
     rotor = {"rotor.png": _rotor} if "attitude.rotor_rate" in result.series else {}
-    return dict(sorted(makers.items())) | FIGURES | rotor | capture_figures(result)
+    return (
+        dict(sorted(makers.items())) | FIGURES | rotor | capture_figures(result)
+        | space_figures(result)
+    )  # fmt: skip
 
 
 def figure(result, name: str) -> Figure:

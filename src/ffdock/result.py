@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from ._records import Event, Note
 from ._version import __version__
@@ -54,11 +55,14 @@ from .books import Book
 from .columns import (
     BOOK_TOTALS,
     DOMAINS,
+    SERIES,
+    SPACE_SERIES,
     SUMMARY_POWERS,
     _csv_text,
     csv_columns,
     energy_columns,
     rotor_columns,
+    series_table,
 )
 from .errors import InputError, InstallError, show
 from .grasp import Face
@@ -67,41 +71,7 @@ from .path_end import path_end_error
 from .scenario import Scenario, scenario_from_dict, scenario_to_dict
 from .system import IMPULSE_STATES, PHASES
 
-__all__ = ["SERIES", "Event", "Note", "Result"]
-
-#: The time-major arrays of a :class:`Result` besides its :attr:`~Result.series`, as
-#: ``trajectory.npz`` stores them: name -> (shape, unit, what it is). ``N`` samples,
-#: ``n_arms`` arms; the table :class:`Result`'s docstring lists.
-SERIES = {
-    "t": ("(N,)", "s", "sample times"),
-    "phase": ("(N,)", "-", 'the phase, "grasp", "dock" or "hold"'),
-    "state": ("(N, n_state)", "SI", "the full state, laid out as the system's parts"),
-    "q": ("(N, nq)", "m, rad", "Pinocchio's configurations of the robot"),
-    "base": ("(N, 3)", "m, m, rad", "the base pose (X_CM, Y_CM, phi)"),
-    "tip": ("(N, n_arms, 2)", "m", "the tips' positions"),
-    "tip_ref": ("(N, n_arms, 2)", "m", "the tips' reference positions"),
-    "force": ("(N, n_arms)", "N", "the normal (gripping) forces"),
-    "tangential": ("(N, n_arms)", "N", "the pads' forces along the faces' tangents"),
-    "compression": ("(N, n_arms)", "m", "the compressions (negative: tip off the face)"),
-    "gamma": ("(N, n_arms)", "-", "the force-limit law's foundation gains (Eq 14)"),
-    "obj": ("(N, 3)", "m, m, rad", "the object's pose"),
-    "momentum": ("(N, 3)", "kg m/s, kg m/s, kg m^2/s",
-                 "p_x, p_y and L_z about the world origin, robot and object"),
-    "momentum_object": ("(N, 3)", "kg m/s, kg m/s, kg m^2/s", "the object's own p_x, p_y, L_z"),
-}  # fmt: skip
-
-
-def _series_table() -> str:
-    """The docstring's list of :data:`SERIES` and the mappings of series, shape and unit."""
-    rows = [
-        f"- ``{name}`` {shape}, {unit}: {what}." for name, (shape, unit, what) in SERIES.items()
-    ]
-    rows += [
-        '- ``series["<part>.<output>"]`` (N, n_arms) for a part of each arm, (N,) for one of'
-        " no arm, SI: every output of every part.",
-        "- ``energy[<book>]`` (N,), J: the energy books; ``power[<book>]`` (N,), W: their rates.",
-    ]
-    return "\n".join(rows)
+__all__ = ["SERIES", "SPACE_SERIES", "Event", "Note", "Result"]
 
 
 def _frozen(a) -> np.ndarray:
@@ -189,6 +159,35 @@ class Result:
     n_pieces: int = 0
     wall_time_s: float = 0.0
     """Wall time spent in :func:`ffdock.simulate.simulate`, s."""
+    base_pose: np.ndarray | None = None
+    """(N, 7) a free-flying base's position (m) and unit quaternion ``(x, y, z, w)``; None in
+    the plane."""
+    obj_pose: np.ndarray | None = None
+    """(N, 7) the object's position (m) and unit quaternion, in a run in space; None in the
+    plane."""
+
+    @property
+    def spatial(self) -> bool:
+        """Whether the run is in three dimensions (a free-flying root): its tips are (N, n_arms,
+        3), its momenta (N, 6), and :attr:`base_pose` and :attr:`obj_pose` are given."""
+        return self.base_pose is not None
+
+    def attitude(self) -> tuple[np.ndarray, np.ndarray]:
+        """The base's rotation since t = 0: its angle (N,), rad, in [0, pi], and its unit axis
+        (N, 3), world frame; ``R(t) R(0)^T`` as a rotation vector (scipy's). The axis is zero
+        where the angle is below 1e-12 rad, where round-off (1e-16) would choose it. In the
+        plane, the axis is z and the angle ``|phi - phi(0)|``."""
+        if self.spatial:
+            R = Rotation.from_quat(np.array(self.base_pose[:, 3:7]))
+            turn = (R * R[0].inv()).as_rotvec() if len(R) else np.zeros((0, 3))
+        else:
+            turn = np.zeros((self.t.size, 3))
+            turn[:, 2] = self.base[:, 2] - self.base[:1, 2]
+        angle = np.linalg.norm(turn, axis=1)
+        axis = np.divide(
+            turn, angle[:, None], out=np.zeros_like(turn), where=angle[:, None] > 1e-12
+        )
+        return angle, axis
 
     def plot(self, name: str):
         """The figure ``name`` of this run, a matplotlib :class:`~matplotlib.figure.Figure`
@@ -218,7 +217,10 @@ class Result:
         :attr:`momentum`; zero where no part applies one."""
         if "impulse.p_x" not in self.series:
             return np.zeros_like(self.momentum)
-        return np.column_stack([self.series[f"impulse.{k}"] for k in IMPULSE_STATES])
+        J = np.column_stack([self.series[f"impulse.{k}"] for k in IMPULSE_STATES])
+        if self.spatial:  # the plane's (p_x, p_y, L_z) in (p, L)
+            return np.column_stack([J[:, :2], np.zeros((J.shape[0], 3)), J[:, 2]])
+        return J
 
     def momentum_drift(self) -> dict[str, float]:
         """Largest drift of the total momentum's balance ``p(t) - p(0) - impulse(t)``
@@ -227,25 +229,24 @@ class Result:
         impulse."""
         impulse = self.impulse()
         balance = self.momentum - impulse
-        d = np.abs(balance - balance[0])
-        p_scale = max(
-            float(np.linalg.norm(self.momentum[0, :2])),
-            float(np.linalg.norm(self.momentum_object[:, :2], axis=1).max()),
-            float(np.linalg.norm(impulse[:, :2], axis=1).max()),
-            1e-300,
+        k = 3 if self.spatial else 2  # the linear entries: (p_x, p_y[, p_z]), then L
+
+        def largest(a):
+            return float(np.linalg.norm(a, axis=1).max()) if a.size else 0.0
+
+        p_scale = max(largest(self.momentum[:1, :k]), largest(self.momentum_object[:, :k]),
+                      largest(impulse[:, :k]), 1e-300)  # fmt: skip
+        l_scale = max(largest(self.momentum[:1, k:]), largest(self.momentum_object[:, k:]),
+                      largest(impulse[:, k:]), 1e-300)  # fmt: skip
+        lin, ang = (
+            largest(balance[:, :k] - balance[0, :k]),
+            largest(balance[:, k:] - balance[0, k:]),
         )
-        l_scale = max(
-            abs(float(self.momentum[0, 2])),
-            float(np.abs(self.momentum_object[:, 2]).max()),
-            float(np.abs(impulse[:, 2]).max()),
-            1e-300,
-        )
-        lin = float(np.linalg.norm(balance[:, :2] - balance[0, :2], axis=1).max())
         return {
             "linear_abs": lin,
-            "angular_abs": float(d[:, 2].max()),
+            "angular_abs": ang,
             "linear_rel": lin / p_scale,
-            "angular_rel": float(d[:, 2].max()) / l_scale,
+            "angular_rel": ang / l_scale,
         }
 
     def energy_residual(self) -> dict[str, float]:
@@ -422,7 +423,7 @@ class Result:
         """The columns of this run's ``trajectory.csv``: :func:`~ffdock.columns.csv_columns`, then for a robot
         with a momentum wheel :func:`~ffdock.columns.rotor_columns`."""
         extra = rotor_columns() if "attitude.rotor_rate" in self.series else []
-        return [*csv_columns(self.labels), *extra]
+        return [*csv_columns(self.labels, spatial=self.spatial), *extra]
 
     def save(self, directory: str | Path) -> dict[str, Path]:
         """Write ``trajectory.csv``, ``energy.csv``, ``trajectory.npz`` and ``summary.json``.
@@ -453,6 +454,8 @@ class Result:
         )
         npz = io.BytesIO()
         arrays = {name: getattr(self, name) for name in SERIES}
+        if self.spatial:
+            arrays.update({name: getattr(self, name) for name in SPACE_SERIES})
         books = {**self.series, **self.energy, **self.power}
         clash = (set(arrays) | {"columns", "meta"}) & set(books)
         if clash or len(books) != len(self.series) + len(self.energy) + len(self.power):
@@ -551,6 +554,7 @@ class Result:
             labels=tuple(meta["labels"]),
             urdf=meta["urdf"],
             **{name: _frozen(arrays[name]) for name in SERIES},
+            **{name: _frozen(arrays[name]) for name in SPACE_SERIES if name in arrays},
             series={name: _frozen(arrays[name]) for name in meta["series"]},
             energy={name: _frozen(arrays[name]) for name in meta["energy"]},
             power={name: _frozen(arrays[name]) for name in meta["power"]},
@@ -573,7 +577,10 @@ class Result:
             return NotImplemented
         for f in dataclasses.fields(self):
             a, b = getattr(self, f.name), getattr(other, f.name)
-            if isinstance(a, np.ndarray):
+            if a is None or b is None:  # a run in the plane has no poses in space
+                if a is not b:
+                    return False
+            elif isinstance(a, np.ndarray):
                 if not _same_array(a, b):
                     return False
             elif isinstance(a, Mapping):
@@ -667,7 +674,7 @@ class Result:
         return f"<table><caption>ffdock Result</caption>{cells}</table>"
 
 
-Result.__doc__ = Result.__doc__.replace("{series}", _series_table().replace("\n", "\n    "))
+Result.__doc__ = Result.__doc__.replace("{series}", series_table().replace("\n", "\n    "))
 
 #: The layout of ``trajectory.npz``'s ``meta`` entry that :meth:`Result.load` reads.
 NPZ_FORMAT = 1

@@ -641,6 +641,7 @@ def simulate(scenario: Scenario, *, progress=None, summary_only: bool = False, p
                 if n_pieces >= sv.max_events:
                     fail(t, f"more than {sv.max_events} solver events (modes chattering)")
                 reached, mark = [t], rec.mark()
+                x = system.recentred(x)
                 with evaluating(t):  # a switch past its zero here toggles before the piece
                     mode, chatter = _settle(system, t, x, mode, switched_at, engaged, events)
                 if chatter:

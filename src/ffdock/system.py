@@ -195,6 +195,13 @@ class DockingSystem:
         )  # fmt: skip
         self.path = sc.path.kernel(self.squeeze, self.tip0, sc.trajectory)
         if hasattr(self.path, "nv"):  # a path that reads the base's pose and twist
+            if robot.floating:
+                raise InputError(
+                    "path.law",
+                    f"is {sc.path.law!r} on a free-flying robot",
+                    "expected a path that does not read the base's planar state (paper, "
+                    "waypoints): the intercept of a target in space is not yet",
+                )
             self.path.nv = robot.nv
         self._compose(added)
         self._q = np.zeros(robot.nq)
@@ -328,6 +335,21 @@ class DockingSystem:
         x[obj.start : obj.start + 3] = self.obj0
         x[obj.start + 3 : obj.start + 6] = self.scenario.object.twist0
         self._copy(x, "STARTS")
+        return x
+
+    def recentred(self, x: np.ndarray) -> np.ndarray:
+        """``x``, or a copy whose free-flying base's rotation vector is re-centred to length at
+        most pi (:func:`ffdock.dynamics.recentre`: the same rotation); where a piece starts
+        (:func:`ffdock.simulate.simulate`)."""
+        robot = self.robot
+        if not robot.floating:
+            return x
+        start = self.part("robot").states.start
+        qm = x[start : start + robot.nv].copy()
+        if not dy.recentre(robot, qm):
+            return x
+        x = x.copy()
+        x[start : start + robot.nv] = qm
         return x
 
     def initial_mode(self, x: np.ndarray) -> np.ndarray:
@@ -474,7 +496,8 @@ class DockingSystem:
         -------
         dict
             Time-major arrays: ``tip`` and ``tip_vel`` (N, n_arms, 2); ``momentum`` (N, 3)
-            the robot's ``(p_x, p_y, L_z)`` about the world origin; ``kinetic`` (N,) its
+            the robot's ``(p_x, p_y, L_z)`` about the world origin, ``momentum_3d`` (N, 6)
+            its ``(p, L)``; ``kinetic`` (N,) its
             kinetic energy ``v^T M v / 2`` (J); ``signals`` (N, n_signals) (laid out as the
             system's ``signals``, a :class:`ffdock.parts.SignalLayout`, says), ``guards`` and
             ``outputs``; ``joints`` (N, n_joints, 2) the actuated joints' origins in the plane
@@ -488,6 +511,7 @@ class DockingSystem:
         p, L_G, c = centroidal[:, :3], centroidal[:, 3:6], centroidal[:, 6:]
         L = L_G + np.cross(c, p)
         out["momentum"] = np.column_stack([p[:, 0], p[:, 1], L[:, 2]])
+        out["momentum_3d"] = np.column_stack([p, L])
         return out
 
     def assign(
@@ -575,8 +599,14 @@ class DockingSystem:
         }
 
 
+#: A free-flying root's rotation vector's states (:mod:`ffdock._rotation`).
+_ROTATION_VECTOR = ("theta_x", "theta_y", "theta_z")
+
+
 def _robot_states(robot: dy.Robot, prefix: str) -> tuple[str, ...]:
-    base = ("x", "y", "phi") if robot.root == "planar" else ("x",)
+    base = {"planar": ("x", "y", "phi"), "floating": ("x", "y", "z", *_ROTATION_VECTOR)}.get(
+        robot.root, ("x",)
+    )
     return tuple(f"{prefix}_{name}" for name in (*base, *robot.joint_names))
 
 

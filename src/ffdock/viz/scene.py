@@ -120,14 +120,15 @@ def _check_result(result: Any, robot: Robot) -> _Run:
     if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
         raise InputError("result.t", f"got shape {t.shape}", "expected (N,) finite times, sorted")
     n, arms = t.size, len(robot.tips)
+    width = 3 if getattr(result, "spatial", False) else 2  # a run in space: its tips in 3-D
     if tuple(result.tips) != robot.tips:
         raise InputError("result.tips", f"got {tuple(result.tips)}", f"expected {robot.tips}")
     arrays = {
         name: check_finite_array(f"result.{name}", getattr(result, name), shape)
         for name, shape in (
             ("q", (n, robot.nq)),
-            ("tip", (n, arms, 2)),
-            ("tip_ref", (n, arms, 2)),
+            ("tip", (n, arms, width)),
+            ("tip_ref", (n, arms, width)),
             ("force", (n, arms)),
             ("compression", (n, arms)),
             ("obj", (n, 3)),
@@ -153,6 +154,8 @@ def _check_result(result: Any, robot: Robot) -> _Run:
         ]
     )
     F_lim = check_number("result.F_lim", result.F_lim, **POSITIVE)
+    for name in ("tip", "tip_ref"):  # the paths drawn in the plane of the grasp
+        arrays[name] = arrays[name][..., :2]
     return _Run(t=t, **arrays, normals=normals, offsets=offsets, F_lim=F_lim)
 
 
