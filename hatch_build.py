@@ -9,7 +9,8 @@ The extensions (each ``src/ffdock/<name>.pyx`` with its ``.pxd``):
 
 - ``ffdock._grasp``: the contact laws and the floating object;
 - ``ffdock._limits``: each arm's force sensor and the force-limit laws;
-- ``ffdock._impedance``: the controller, the virtual foundation and the closed loop;
+- ``ffdock._arm``: one arm's controller and virtual foundation; ``ffdock._impedance``: the
+  closed loop;
   ``ffdock._transpose``: the transposed-Jacobian controller's loop;
 - ``ffdock._system``: the blocks' interface and the parts' blocks, composed from them;
   ``ffdock._kernel``: the kernel that runs them (the docking system's right-hand side);
@@ -42,7 +43,7 @@ from hatchling.builders.hooks.plugin.interface import BuildHookInterface
 PACKAGE = Path("src", "ffdock")
 #: The compiled modules, in the order they cimport one another.
 EXTENSIONS = (
-    "_rotation", "_grasp", "_limits", "_impedance", "_transpose", "_system", "_kernel", "_forces", "_paths",
+    "_rotation", "_grasp", "_limits", "_arm", "_impedance", "_transpose", "_system", "_kernel", "_forces", "_paths",
     "_attitude",
 )  # fmt: skip
 #: What compiling them needs (Cython; setuptools' build_ext; SciPy's cython_lapack.pxd), asked

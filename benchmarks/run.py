@@ -14,7 +14,9 @@ cancel out:
 
 1. ``rhs``: one right-hand-side evaluation of the paper scenario
    (``DockingSystem.rhs`` on states near the start, each a new array, so no
-   cache helps) against one ``aba`` call;
+   cache helps) against one ``aba`` call; ``rhs_space``, the same on the paper's robot
+   on a free-flying root (``urdf/dual_arm_free_flyer_floating.urdf``) against ``aba`` on that
+   robot;
 2. ``run``: one full ``paper`` docking run (``simulate`` only) against one
    ``aba`` call, its real-time factor (simulated seconds per wall second) and
    its number of right-hand-side evaluations; and, as ``summary_only_ratio_to_aba``,
@@ -150,8 +152,8 @@ def rhs_block(system: DockingSystem, t: float = 0.5):
 # --------------------------------------------------------------------------- 1. rhs
 
 
-def bench_rhs(repeats: int, block: int) -> dict:
-    system = DockingSystem(load_scenario("paper"))
+def bench_rhs(repeats: int, block: int, urdf: str = "") -> dict:
+    system = DockingSystem(load_scenario("paper", {"robot.urdf": urdf} if urdf else None))
     rhs, x = rhs_block(system)
     aba = AbaFloor(system, x)
     t_rhs, t_aba, ratio = paired(rhs, aba.block, n_a=block, n_b=10 * block, repeats=repeats)
@@ -582,6 +584,15 @@ def main(argv=None) -> dict:
     print(
         f"1. rhs: {_fmt(r['ratio_to_aba'])} x aba   [rhs {r['rhs_us']['median']:.1f} us,"
         f" aba {r['aba_us']['median']:.2f} us]",
+        flush=True,
+    )
+    r = results["rhs_space"] = bench_rhs(
+        repeats=5 if q else 101, block=100 if q else 300,
+        urdf=str(dy.data_path("urdf", "dual_arm_free_flyer_floating.urdf")),
+    )  # fmt: skip
+    print(
+        f"1b. rhs on a free-flying root: {_fmt(r['ratio_to_aba'])} x aba on that robot   [rhs "
+        f"{r['rhs_us']['median']:.1f} us, aba {r['aba_us']['median']:.2f} us]",
         flush=True,
     )
     r = results["run"] = bench_run(repeats=2 if q else 9, aba_block=2000 if q else 20000)

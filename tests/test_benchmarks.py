@@ -35,6 +35,7 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
     assert proc.returncode == 0, proc.stderr
     lines = (
         "1. rhs:",
+        "1b. rhs on a free-flying root:",
         "2. paper run:",
         "3. rhs for n links",
         "4. sweep of",
@@ -48,8 +49,8 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
         assert line in proc.stdout, proc.stdout
     results = json.loads(out.read_text())
     assert set(results) == {
-        "meta", "rhs", "run", "scaling", "sweep", "end_to_end", "profile", "stiff", "montecarlo",
-        "first_run",
+        "meta", "rhs", "rhs_space", "run", "scaling", "sweep", "end_to_end", "profile",
+        "stiff", "montecarlo", "first_run",
     }  # fmt: skip
     first = results["first_run"]
     for key in ("first_s", "later_s", "first_extra_s", "ratio_first_to_later", "import_s"):
@@ -59,9 +60,10 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
     assert first["scipy_modules_first_imported"] == []
     assert results["meta"]["quick"] is True
 
-    rhs = results["rhs"]
-    for key in ("ratio_to_aba", "rhs_us", "aba_us"):
-        assert _is_summary(rhs[key]), (key, rhs[key])
+    for entry in ("rhs", "rhs_space"):
+        rhs = results[entry]
+        for key in ("ratio_to_aba", "rhs_us", "aba_us"):
+            assert _is_summary(rhs[key]), (entry, key, rhs[key])
 
     run = results["run"]
     for key in (

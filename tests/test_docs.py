@@ -241,7 +241,7 @@ def test_the_docking_page_in_chromium_loads_every_image(site):
 
 #: The theory pages, each with equations (typed here, not read from the docs' sources).
 THEORY_PAGES = ("dynamics", "impedance", "force_limit", "stiff_grippers", "contact", "docking",
-                "energy", "limits", "readings", "capture")  # fmt: skip
+                "energy", "limits", "readings", "capture", "space")  # fmt: skip
 #: TeX a page shows when its equations are not typeset.
 _TEX = re.compile(r"\\(?:begin|end|frac|tfrac|dot|mathrm|left|right|tag|theta|gamma)\b|\\[\[(]")
 
@@ -1129,6 +1129,45 @@ def _comparison_quotes():
 
 
 QUOTES["capture"] = lambda: _capture_quotes() + _matching_quotes() + _comparison_quotes()
+
+
+def _space_quotes():
+    """docs/theory/space.rst's table: the three scenarios on floating roots against the plane."""
+    from ffdock._data import data_path
+
+    def exp1(x):
+        return f"{x:.1e}".replace("e-0", "e-")
+
+    rows = {}
+    for name, urdf in (("paper", "dual_arm_free_flyer.urdf"), ("three_arm", "tri_arm_free_flyer.urdf"),
+                       ("waypoints", "dual_arm_free_flyer.urdf")):  # fmt: skip
+        text = data_path("urdf", urdf).read_text().replace('type="planar"', 'type="floating"')
+        path = Path(tempfile.mkdtemp()) / urdf
+        path.write_text(text)
+        plane, space = _run(name), _run(name, **{"robot.urdf": str(path)})
+        rows[name] = (
+            exp1(np.abs(space.force - plane.force).max()),
+            exp1(np.abs(space.tip[..., :2] - plane.tip).max()),
+            "0" if not np.abs(space.tip[..., 2]).any() else exp1(np.abs(space.tip[..., 2]).max()),
+            space.nfev,
+            plane.nfev,
+            max(abs(a.t - b.t) for a, b in zip(space.events, plane.events, strict=True)),
+            space.momentum_drift()["linear_rel"],
+        )
+    order = [rows[n] for n in ("paper", "three_arm", "waypoints")]
+    return [
+        ("* - gripping force (bound 1e-5 N) - {} N - {} N - {} N", tuple(r[0] for r in order)),
+        ("* - tip in x and y (bound 1e-7 m) - {} m - {} m - {} m", tuple(r[1] for r in order)),
+        ("* - tip out of the plane (bound 1e-9 m) - {} - {} - {}", tuple(r[2] for r in order)),
+        ("* - RHS evaluations (planar run's) - {} ({}) - {} ({}) - {} ({})",
+         tuple(v for r in order for v in r[3:5])),
+        ("The events are the same, within {} s.", (exp1(max(r[5] for r in order)),)),
+        ("drifts by {} of what the object carried in the paper run",
+         (exp1(rows["paper"][6]),)),
+    ]  # fmt: skip
+
+
+QUOTES["space"] = _space_quotes
 
 
 @pytest.mark.parametrize("name", sorted(QUOTES))

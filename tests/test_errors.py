@@ -62,7 +62,7 @@ def scenario_file(text, named=None):
 
 def _arm_out_of_plane(text: str) -> str:
     """The paper's robot on a floating root with its right shoulder's axis along y: an arm
-    that moves its tip out of the base's x-y plane, which the plane's controller cannot do."""
+    that moves its tip out of the base's x-y plane, which needs three joints or more."""
     text = text.replace('type="planar"', 'type="floating"')
     head, tail = text.split('<joint name="right_shoulder"', 1)
     return head + '<joint name="right_shoulder"' + tail.replace('xyz="0 0 1"', 'xyz="0 1 0"', 1)
@@ -155,7 +155,7 @@ BAD_INPUTS = {
         urdf_file(lambda t: t.replace("<robot ", "<sdf ").replace("</robot>", "</sdf>")),
         "<sdf>",
     ),
-    "URDF floating root, arm out of its plane": (urdf_file(_arm_out_of_plane), "x-y plane"),
+    "URDF floating root, arm out of its plane": (urdf_file(_arm_out_of_plane), "3 translations"),
     "URDF fixed root": (urdf_file(sub('type="planar"', 'type="fixed"')), "planar"),
     "URDF tip frame missing": (urdf_file(sub('"right_tip"', '"right_hand"', 2)), "right_tip"),
     "URDF zero mass": (urdf_file(sub('<mass value="15.68"/>', '<mass value="0"/>')), "mass"),

@@ -9,31 +9,6 @@ cdef enum:
     N_ARM_BOOKS = 8                   # an arm's energy accumulators (ffdock.impedance.ARM_BOOKS)
     N_ARM_STORED = 3                  # its stored energies (ffdock.impedance.ARM_STORED)
 
-cdef class ImpedanceArm:
-    cdef readonly int d, nf
-    cdef readonly int offset          # where its state block (q_f, q_f_dot, z, books) starts
-    cdef readonly int books           # where its energy accumulators start
-    cdef readonly double alpha, M_c, R_c, K_c, mu, beta, K_F, R_F
-    cdef double MF[3]
-    cdef double n[2]                  # grasp normal (world), P = n n^T
-    cdef double n_dot[2]              # its rate (a path that turns the object), 1/s
-    # What prepare() leaves for the closed loop's solve
-    cdef double e[2]                  # velocity error
-    cdef double b_u[2]                # the effort rows' right-hand side
-    cdef double b_q[3]                # the foundation rows' right-hand side
-    cdef double Jf[2][3]              # foundation Jacobian (Eqs 12-13)
-    cdef double nJf[3]                # n^T J_f
-    cdef void turn(self, const double* n, const double* n_dot) noexcept nogil
-    cdef void prepare(self, const double* x, const double* pos, const double* vel,
-                      const double* vel_base, const double* Am_v, const double* Am_dv,
-                      const double* base, double phi, const double* v_ref, const double* a_ref,
-                      double gamma) noexcept nogil
-    cdef void energy(self, const double* x, const double* nu, const double* vel,
-                     const double* vel_base, const double* Am_v, const double* v_ref,
-                     double gamma, double gamma_dot, double v_corr_dot, double a_corr,
-                     double* dx, double* stored) noexcept nogil
-    cdef void stored_energy(self, const double* x, double* stored) noexcept nogil
-
 cdef class ControlLoop:
     # The robot and its arms' controllers, one evaluation after a Pinocchio pass: what every
     # controller law shares (the tips' kinematics, the mass matrix's factor); each law is a
@@ -41,6 +16,7 @@ cdef class ControlLoop:
     cdef readonly int nv, nb, n_arms, d, n_u
     cdef bint planar
     cdef bint floating                # a free-flying root (nb = 6): see ffdock._rotation
+    cdef double Rb[9]                 # its rotation (row-major), where the loop's d is 3
     cdef tuple arms
     cdef const double[:, :] M
     cdef const double[:] nle, base
@@ -59,6 +35,7 @@ cdef class ControlLoop:
     cdef double[::1] tau_ext          # generalised forces other parts put on the robot, (nv,)
     cdef double[::1] _tau
     cdef double heading(self, const double[::1] x) noexcept
+    cdef const double* base_rotation(self, const double[::1] x) noexcept
     cdef int factor(self) except -1
     cdef void configuration_rate(self, const double[::1] x, double[::1] dx) noexcept
     cdef int tip_positions(self) except -1

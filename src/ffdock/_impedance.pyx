@@ -3,7 +3,8 @@
 """The impedance controller, the virtual foundation and the closed loop, compiled.
 
 The one text of readings, section 3; :mod:`ffdock.impedance` exposes it and the docking
-system's right-hand side (:mod:`ffdock._system`) runs it. Each arm's force sensor and the
+system's right-hand side (:mod:`ffdock._system`) runs it. Each arm's controller and
+foundation (:class:`ImpedanceArm`, below) is :mod:`ffdock._arm`. Each arm's force sensor and the
 force-limit laws that set its gain are :mod:`ffdock._limits`; the transposed-Jacobian
 controller, another :class:`ControlLoop`, is :mod:`ffdock._transpose`.
 
@@ -22,6 +23,17 @@ from the base's centre of mass to the tip turned by ``phi_f - phi`` (the arm as
 if mounted on the foundation); the lever turns with ``phi_f`` and with the
 joints' share ``w`` of the tip's velocity, so ``J_f_dot q_f_dot = -phi_f_dot^2 rho
 + phi_f_dot (-w_y, w_x)`` (``w`` turned likewise). In one DOF ``J_f = 1``.
+
+In space (``d = 3``, an arm of three translations on a free-flying base) the foundation
+is a rigid body of six DOF: its position and rotation vector ``theta_f`` (``R_f =
+exp([theta_f]x)``, world), its velocity and its angular velocity ``omega_f`` (world), so that
+``theta_f_dot = J_l(theta_f)^-1 omega_f`` (:mod:`ffdock._rotation`; ``J_l(theta) =
+J_r(-theta)``) and its mass ``diag(M_f, M_f, M_f, I_f, I_f, I_f)`` (an isotropic inertia has
+no gyroscopic torque). The lever is ``rho_f = R_f R_b^T rho``, ``J_f = [I | -[rho_f]x]``, and
+``J_f_dot q_f_dot = omega_f x (omega_f x rho_f) + omega_f x (R_f R_b^T w)``: the plane's
+form, of which it is the case ``theta_f = (0, 0, phi_f)``, ``R_b = R(phi)``. The spring
+``K_F theta_f`` does the work ``K_F theta_f . omega_f`` (``J_l^-T theta = theta``), so the
+foundation's books keep their form.
 
 The closed loop (:class:`LoopKernel`)
 -------------------------------------
@@ -57,171 +69,10 @@ from cpython.mem cimport PyMem_Free, PyMem_Malloc
 from libc.math cimport cos, sin
 from scipy.linalg.cython_lapack cimport dgesv, dpotrf, dpotrs
 
+from ffdock._arm cimport ImpedanceArm
 from ffdock._rotation cimport rv_heading, rv_matrix, rv_rate
 
 import numpy as np
-
-
-# --------------------------------------------------------------------------- one arm
-
-
-cdef class ImpedanceArm:
-    """One arm's impedance controller with its virtual foundation (readings, section 3).
-
-    Its state block, at ``offset``: the foundation pose ``q_f`` (``nf``), its
-    velocity (``nf``), the error integral ``z`` (``d``), then its energy books
-    (:data:`ffdock.impedance.ARM_BOOKS`, J): the work of its actuators
-    ``mu u . (J_theta theta_dot)`` (physical domain), and in the controller domain the
-    work through the reference port ``u . v_ref``, out through the measurement port
-    ``u . v_m``, into the foundation by its drive ``beta u . v_tf`` and out of the error's
-    junction by its feedback ``(1 - gamma) u . P v_tf`` (drive and feedback are not one
-    power bond: their difference is what the coupling injects), injected by the
-    force-limit law into ``M_c`` (:meth:`energy`), and dissipated by ``R_c`` and ``R_F``.
-
-    Parameters
-    ----------
-    d : {1, 2}
-        Task dimension; the foundation has ``nf = 3`` dofs in the plane, 1 in one DOF.
-    offset : int
-        Where the arm's state block starts in the state vector.
-    normal : (d,) array_like
-        Grasp normal ``n`` (unit, world).
-    alpha, M_c, R_c, K_c, mu, beta : float
-        The controller (:class:`ffdock.impedance.ControllerParams`).
-    M_f, I_f, K_f, R_f : float
-        The foundation (:class:`ffdock.impedance.FoundationParams`).
-    """
-
-    def __init__(self, *, int d, int offset, normal, double alpha, double M_c, double R_c,
-                 double K_c, double mu, double beta, double M_f, double I_f, double K_f,
-                 double R_f):
-        if d not in (1, 2) or len(normal) != d:
-            raise ValueError(f"ImpedanceArm: d = {d} with a normal of {len(normal)} entries; "
-                             "expected d in (1, 2) and a normal of d entries")
-        self.d, self.nf, self.offset = d, (3 if d == 2 else 1), offset
-        self.books = offset + 2 * self.nf + d
-        self.alpha, self.M_c, self.R_c, self.K_c = alpha, M_c, R_c, K_c
-        self.mu, self.beta, self.K_F, self.R_F = mu, beta, K_f, R_f
-        self.MF[0], self.MF[1], self.MF[2] = (M_f, M_f, I_f) if d == 2 else (M_f, 0.0, 0.0)
-        self.n[0] = normal[0]
-        self.n[1] = normal[1] if d == 2 else 0.0
-        self.n_dot[0] = self.n_dot[1] = 0.0
-
-    @property
-    def normal(self):
-        """The grasp normal ``n``, world frame."""
-        return tuple(self.n[r] for r in range(self.d))
-
-    cdef void turn(self, const double* n, const double* n_dot) noexcept nogil:
-        """The grasp normal ``n`` and its rate ``n_dot`` (``d`` entries each) of this evaluation."""
-        cdef int r
-        for r in range(self.d):
-            self.n[r], self.n_dot[r] = n[r], n_dot[r]
-
-    cdef void prepare(self, const double* x, const double* pos, const double* vel,
-                      const double* vel_base, const double* Am_v, const double* Am_dv,
-                      const double* base, double phi, const double* v_ref, const double* a_ref,
-                      double gamma) noexcept nogil:
-        """``e``, ``J_f``, ``n^T J_f`` and the right-hand sides ``b_u``, ``b_q`` of the arm's rows.
-
-        ``pos``, ``vel``, ``vel_base`` (``J_base v_base``), ``Am_v``, ``Am_dv`` and the
-        references are the arm's ``d`` entries; ``base`` the base's position.
-        """
-        cdef int off = self.offset, nf = self.nf, d = self.d, r, j
-        cdef const double* q_f = x + off
-        cdef const double* q_f_dot = x + off + nf
-        cdef const double* z = x + off + 2 * nf
-        cdef double g1 = 1.0 - gamma, n_vtf = 0.0, n_drift = 0.0, nd_vtf = 0.0, v_tf, turning
-        cdef double cd, sd, rx, ry, rho_x, rho_y, wx, wy, wfx, wfy, w_f
-        if d == 2:
-            # The lever rho of Eq 12 and the joints' share w of the tip velocity, turned into
-            # the foundation's frame.
-            cd, sd = cos(q_f[2] - phi), sin(q_f[2] - phi)
-            rx, ry = pos[0] - base[0], pos[1] - base[1]
-            rho_x, rho_y = cd * rx - sd * ry, sd * rx + cd * ry
-            wx, wy = vel[0] - vel_base[0], vel[1] - vel_base[1]
-            wfx, wfy = cd * wx - sd * wy, sd * wx + cd * wy
-            self.Jf[0][0], self.Jf[0][1], self.Jf[0][2] = 1.0, 0.0, -rho_y
-            self.Jf[1][0], self.Jf[1][1], self.Jf[1][2] = 0.0, 1.0, rho_x
-            w_f = q_f_dot[2]
-            # n . J_f_dot q_f_dot = n . (-phi_f_dot^2 rho + phi_f_dot (-w_y, w_x))
-            n_drift = w_f * (self.n[1] * wfx - self.n[0] * wfy
-                             - w_f * (self.n[0] * rho_x + self.n[1] * rho_y))
-        else:
-            self.Jf[0][0] = 1.0
-        for j in range(nf):
-            self.nJf[j] = 0.0
-            for r in range(d):
-                self.nJf[j] += self.n[r] * self.Jf[r][j]
-            n_vtf += self.nJf[j] * q_f_dot[j]
-            self.b_q[j] = -self.K_F * q_f[j] - self.R_F * q_f_dot[j]
-        # A turning normal: d(P v_tf)/dt also holds n_dot (n . v_tf) + n (n_dot . v_tf).
-        for r in range(d):
-            v_tf = 0.0
-            for j in range(nf):
-                v_tf += self.Jf[r][j] * q_f_dot[j]
-            nd_vtf += self.n_dot[r] * v_tf
-        for r in range(d):
-            self.e[r] = v_ref[r] - Am_v[r] - g1 * self.n[r] * n_vtf
-            turning = g1 * (self.n_dot[r] * n_vtf + self.n[r] * nd_vtf)
-            self.b_u[r] = (self.M_c * (a_ref[r] - Am_dv[r] - g1 * self.n[r] * n_drift - turning)
-                           + self.R_c * self.e[r] + self.K_c * z[r])
-
-    cdef void energy(self, const double* x, const double* nu, const double* vel,
-                     const double* vel_base, const double* Am_v, const double* v_ref,
-                     double gamma, double gamma_dot, double v_corr_dot, double a_corr,
-                     double* dx, double* stored) noexcept nogil:
-        """The arm's books after :meth:`prepare` and the solve: their rates into ``dx`` (W), its
-        stored energies into ``stored`` (J): ``M_c |e|^2 / 2 + K_c |z|^2 / 2``, the foundation's
-        kinetic ``q_f_dot^T M_F q_f_dot / 2`` and potential ``K_F |q_f|^2 / 2``.
-
-        ``nu = -mu u``. With ``e`` depending on ``gamma`` and on ``v_ref``, whose correction by
-        the force-limit law has the true rate ``v_corr_dot`` (the closed loop used ``a_corr``),
-        ``d(M_c |e|^2 / 2)/dt = e . (u - R_c e - K_c z) + M_c e . (gamma_dot P v_tf +
-        (v_corr_dot - a_corr) n)``: the last term is the law's injection.
-        """
-        cdef int nf = self.nf, d = self.d, r, j, b = self.books
-        cdef const double* q_f_dot = x + self.offset + nf
-        cdef double u, n_vtf = 0.0, n_e = 0.0, act = 0.0, ref = 0.0, meas = 0.0, drive = 0.0
-        cdef double feedback = 0.0
-        cdef double v_tf, e2 = 0.0, diss_f = 0.0
-        for j in range(nf):
-            n_vtf += self.nJf[j] * q_f_dot[j]
-            diss_f += self.R_F * q_f_dot[j] * q_f_dot[j]
-        for r in range(d):
-            u = -nu[r] / self.mu
-            v_tf = 0.0
-            for j in range(nf):
-                v_tf += self.Jf[r][j] * q_f_dot[j]
-            act += -nu[r] * (vel[r] - vel_base[r])
-            ref += u * v_ref[r]
-            meas += u * Am_v[r]
-            drive += self.beta * u * v_tf
-            feedback += (1.0 - gamma) * u * self.n[r] * n_vtf
-            n_e += self.n[r] * self.e[r]
-            e2 += self.e[r] * self.e[r]
-        dx[b], dx[b + 1], dx[b + 2], dx[b + 3], dx[b + 4] = act, ref, meas, drive, feedback
-        dx[b + 5] = self.M_c * n_e * (gamma_dot * n_vtf + v_corr_dot - a_corr)
-        dx[b + 6], dx[b + 7] = self.R_c * e2, diss_f
-        self.stored_energy(x, stored)
-
-    cdef void stored_energy(self, const double* x, double* stored) noexcept nogil:
-        """The arm's stored energies after :meth:`prepare` (J), a function of the state alone:
-        ``M_c |e|^2 / 2 + K_c |z|^2 / 2``, the foundation's kinetic ``q_f_dot^T M_F q_f_dot / 2``
-        and potential ``K_F |q_f|^2 / 2``."""
-        cdef int nf = self.nf, d = self.d, r, j
-        cdef const double* q_f = x + self.offset
-        cdef const double* q_f_dot = x + self.offset + nf
-        cdef const double* z = x + self.offset + 2 * nf
-        cdef double e2 = 0.0, z2 = 0.0, kin = 0.0, pot = 0.0
-        for j in range(nf):
-            kin += 0.5 * self.MF[j] * q_f_dot[j] * q_f_dot[j]
-            pot += 0.5 * self.K_F * q_f[j] * q_f[j]
-        for r in range(d):
-            e2 += self.e[r] * self.e[r]
-            z2 += z[r] * z[r]
-        stored[0] = 0.5 * self.M_c * e2 + 0.5 * self.K_c * z2
-        stored[1], stored[2] = kin, pot
 
 
 # --------------------------------------------------------------------------- the closed loop
@@ -362,6 +213,17 @@ cdef class ControlLoop:
         if self.floating:
             return rv_heading(&x[3])
         return x[2] if self.planar else 0.0
+
+    cdef const double* base_rotation(self, const double[::1] x) noexcept:
+        """A free-flying base's rotation (row-major 3 x 3) in the state ``x``, in ``Rb``; the
+        identity for another root (only an arm in space reads it)."""
+        cdef int r
+        if self.floating:
+            rv_matrix(&x[3], self.Rb)
+        else:
+            for r in range(9):
+                self.Rb[r] = 1.0 if r % 4 == 0 else 0.0
+        return self.Rb
 
     cdef void configuration_rate(self, const double[::1] x, double[::1] dx) noexcept:
         """The configuration's rate into ``dx[:nv]``: the planar root's position turns its
@@ -508,11 +370,12 @@ cdef class LoopKernel(ControlLoop):
         cdef int i, j, k, r, c, cc, off, info = 0, one = 1
         cdef char lower = b"L"
         cdef double s, d_k, n_M_bq, phi = self.heading(x)
-        cdef double n_M_C[2]
+        cdef const double* Rb = self.base_rotation(x)
+        cdef double n_M_C[3]
         cdef double[::1, :] L = self.L, B = self.B, H = self.H
         cdef double[::1] nu = self.nu
         cdef ImpedanceArm arm
-        cdef double base[2]
+        cdef double base[3]
         # The robot's rows: [a_0 | G] = M^-1 [-h + J^T f | S], S = [0; J_theta^T].
         self.factor()
         for j in range(nv):
@@ -524,8 +387,8 @@ cdef class LoopKernel(ControlLoop):
         dpotrs(&lower, &nv, &nrhs, &L[0, 0], &nv, &B[0, 0], &nv, &info)
         if info != 0:  # only for an illegal argument
             raise RuntimeError(f"LAPACK dpotrs info {info}")
-        base[0] = self.base[0]
-        base[1] = self.base[1] if d == 2 else 0.0
+        for r in range(3):
+            base[r] = self.base[r] if r < d else 0.0
         # Per arm, the foundation's and the effort's rows, then the efforts' system for nu:
         # E G + blockdiag(D_k M_F^-1 C_k + I / mu), column-major.
         for k in range(self.n_arms):
@@ -533,7 +396,7 @@ cdef class LoopKernel(ControlLoop):
             i = d * k
             arm.turn(&self.normals[i], &self.normal_dots[i])
             arm.prepare(&x[0], &self.pos[i], &self.vel[i], &self.vel_base[i], &self.Am_v[i],
-                        &self.Am_dv[i], base, phi, &v_ref[i], &a_ref[i], gammas[k])
+                        &self.Am_dv[i], base, phi, Rb, &v_ref[i], &a_ref[i], gammas[k])
             # n^T J_f M_F^-1 of b_q and of C_k = (beta / mu) J_f^T, shared by the arm's rows
             n_M_bq = 0.0
             for j in range(arm.nf):
@@ -574,11 +437,11 @@ cdef class LoopKernel(ControlLoop):
         for k in range(self.n_arms):
             arm = <ImpedanceArm>self.arms[k]
             off = arm.offset
+            arm.foundation_rate(&x[0], &dx[off])
             for j in range(arm.nf):
                 s = arm.b_q[j]
                 for cc in range(d):
                     s -= (arm.beta / arm.mu) * arm.Jf[cc][j] * nu[d * k + cc]
-                dx[off + j] = x[off + arm.nf + j]
                 dx[off + arm.nf + j] = s / arm.MF[j]
             for r in range(d):
                 dx[off + 2 * arm.nf + r] = arm.e[r]
@@ -602,19 +465,20 @@ cdef class LoopKernel(ControlLoop):
                      double* stored, const int* stored_offsets) noexcept:
         """Every arm's stored energies after :meth:`kinematics`, without the solve
         (:meth:`ImpedanceArm.stored_energy`); arm ``k``'s go to ``stored + stored_offsets[k]``."""
-        cdef int k, i, d = self.d
+        cdef int k, i, r, d = self.d
         cdef double phi = self.heading(x)
+        cdef const double* Rb = self.base_rotation(x)
         cdef ImpedanceArm arm
-        cdef double base[2]
-        base[0] = self.base[0]
-        base[1] = self.base[1] if d == 2 else 0.0
+        cdef double base[3]
+        for r in range(3):
+            base[r] = self.base[r] if r < d else 0.0
         for k in range(self.n_arms):
             arm = <ImpedanceArm>self.arms[k]
             i = d * k
             # prepare() also forms the effort rows' right-hand side from a_ref, unused here
             arm.turn(&self.normals[i], &self.normal_dots[i])
             arm.prepare(&x[0], &self.pos[i], &self.vel[i], &self.vel_base[i], &self.Am_v[i],
-                        &self.Am_dv[i], base, phi, &v_ref[i], &v_ref[i], gammas[k])
+                        &self.Am_dv[i], base, phi, Rb, &v_ref[i], &v_ref[i], gammas[k])
             arm.stored_energy(&x[0], stored + stored_offsets[k])
 
     # ------------------------------------------------------------------ from Python

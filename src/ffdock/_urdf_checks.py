@@ -1,6 +1,7 @@
 """What :func:`ffdock.dynamics.load_robot` checks of a URDF beyond what Pinocchio does: the
 file's text (masses and moments that Pinocchio would refuse unclearly or accept silently), each
-body's inertia (a rigid body's), and a free-flying robot's arms (in its base's plane)."""
+body's inertia (a rigid body's); and whether a free-flying robot's arms leave its base's
+plane."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import pinocchio as pin
 
 from .errors import ModelError
 
-__all__ = ["check_inertia", "check_planar_arms", "check_urdf_text"]
+__all__ = ["check_inertia", "check_urdf_text", "out_of_plane"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -93,13 +94,13 @@ def check_inertia(path: Path, model, jid: int, rtol: float) -> None:
     )
 
 
-def check_planar_arms(path: Path, model, tips, tip_frames) -> None:
-    """Refuse a free-flying robot whose joints move a tip out of its base's x-y plane.
+def out_of_plane(model, tip_frames) -> bool:
+    """Whether a free-flying robot's joints move a tip out of its base's x-y plane.
 
-    The controller acts in that plane (the paper's arms in space): each tip's Jacobian rows
-    of ``z``, ``omega_x`` and ``omega_y`` in the base's frame must be zero in every joint's
-    column. Checked at the neutral configuration and at three seeded random ones, to 1e-12
-    of the largest entry: a joint axis tilted by 1e-6 rad leaves 1e-6.
+    Planar arms have each tip's Jacobian rows of ``z``, ``omega_x`` and ``omega_y`` (in the
+    base's frame) zero in every joint's column. Checked at the neutral configuration and at
+    three seeded random ones, to 1e-12 of the largest entry: a joint axis tilted by 1e-6 rad
+    leaves 1e-6.
     """
     data, rng = model.createData(), np.random.default_rng(0)
     for k in range(4):
@@ -108,13 +109,8 @@ def check_planar_arms(path: Path, model, tips, tip_frames) -> None:
             q[7:] = rng.uniform(-np.pi, np.pi, model.nq - 7)
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        for tip, fid in zip(tips, tip_frames, strict=True):
+        for fid in tip_frames:
             J = pin.getFrameJacobian(model, data, fid, _LWA)[:, 6:]
-            out = np.abs(J[[2, 3, 4]]).max(initial=0.0)
-            if out > 1e-12 * max(np.abs(J).max(initial=0.0), 1.0):
-                raise ModelError(
-                    f"{path}: arm {tip!r}",
-                    f"moves its tip out of the base's x-y plane (by {out:.3g} per unit joint rate)",
-                    "expected a free-flying robot's arms to move in the base's x-y plane: "
-                    "3-D arms need the task-space controller of three translations (not yet)",
-                )
+            if np.abs(J[[2, 3, 4]]).max(initial=0.0) > 1e-12 * max(np.abs(J).max(initial=0.0), 1.0):
+                return True
+    return False

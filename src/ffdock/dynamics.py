@@ -43,7 +43,7 @@ import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
 from ._data import data_path
-from ._urdf_checks import check_inertia, check_planar_arms, check_urdf_text
+from ._urdf_checks import check_inertia, check_urdf_text, out_of_plane
 from .errors import InputError, ModelError, check_finite_array
 
 __all__ = [
@@ -77,8 +77,8 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _EYE3 = np.eye(3)
 
 #: Root joint types ffdock understands: Pinocchio's short name and the task dimension. A
-#: free-flying root's arms are controlled in the base's x-y plane for now: each must move its
-#: tip in that plane only.
+#: free-flying root's arms are controlled in the base's x-y plane if they move their tips in
+#: that plane only, else in three translations (:func:`load_robot`).
 _ROOTS = {
     "planar": ("JointModelPlanar", 2),
     "prismatic": ("JointModelPX", 1),
@@ -118,7 +118,8 @@ class Robot:
     nb : int
         Number of root (base) velocity coordinates: 3 planar, 6 floating, 1 prismatic.
     task_dim : int
-        Dimension of a tip's task space: 2 planar and floating (x, y), 1 prismatic (x).
+        Dimension of a tip's task space: 2 planar (x, y), 1 prismatic (x); on a floating root
+        2 if every arm moves its tip in the base's x-y plane, else 3 (x, y, z).
     """
 
     model: pin.Model
@@ -264,7 +265,6 @@ def load_robot(
         raise ModelError(
             str(path), f"tips {list(tips)}", "expected one or more distinct tip frame names"
         )
-    tip_frames, arm_dofs = [], []
     for tip in tips:
         if not model.existFrame(tip):
             links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
@@ -273,19 +273,25 @@ def load_robot(
                 f"has no frame named {tip!r}",
                 f"expected one of its links {links} (its leaves, the default tips: {list(leaves)})",
             )
-        fid = model.getFrameId(tip)
+    tip_frames = [model.getFrameId(tip) for tip in tips]
+    if root == "floating" and out_of_plane(model, tip_frames):
+        task_dim = 3  # arms in space: three translations each
+    arm_dofs = []
+    for tip, fid in zip(tips, tip_frames, strict=True):
         chain = [j for j in model.supports[model.frames[fid].parentJoint] if j >= 2]
         if len(chain) < task_dim:
             raise ModelError(
                 f"{path}: arm {tip!r}",
                 f"has {len(chain)} joint(s)",
-                f"expected at least {task_dim} joints between the base and the tip",
+                f"expected at least {task_dim} joints between the base and the tip"
+                + (
+                    " (an arm that leaves the base's plane moves in 3 translations)"
+                    if task_dim == 3
+                    else ""
+                ),
             )
-        tip_frames.append(fid)
         arm_dofs.append(np.array([model.idx_vs[j] for j in chain], dtype=int))
     joint_names = tuple(model.names[j] for j in range(2, model.njoints))
-    if root == "floating":
-        check_planar_arms(path, model, tips, tip_frames)
     return Robot(
         model=model,
         source=str(path),

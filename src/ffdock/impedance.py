@@ -53,7 +53,17 @@ from .force_limit import (  # noqa: F401  (the force-limit laws, importable from
 from .robot_pass import RobotPass
 
 _impedance = load("_impedance")
+_arm = load("_arm")
 gamma = _force_limit.gamma  # Eq 14, also from here (not linearize's argument of that name)
+
+#: A virtual foundation's coordinates by task dimension: in one DOF its x, in the plane its
+#: pose ``(x, y, phi)``, in space its position and rotation vector (its rate the angular
+#: velocity, world: :mod:`ffdock._impedance`).
+FOUNDATION_AXES = {
+    1: ("x",),
+    2: ("x", "y", "phi"),
+    3: ("x", "y", "z", "theta_x", "theta_y", "theta_z"),
+}
 
 #: Each arm's energy books, integrated in its controller's state (J), in the order its kernel
 #: writes their rates: the work of its actuators on the robot (physical domain); the work in
@@ -80,6 +90,7 @@ __all__ = [
     "ClosedLoop",
     "ControlParams",
     "ControllerParams",
+    "FOUNDATION_AXES",
     "FoundationParams",
     "admittance",
     "linearize",
@@ -175,12 +186,11 @@ class ControllerParams(ControlParams):
     def arm_states(self, d: int) -> tuple[str, ...]:
         """One arm's states: the foundation's pose and rate, the error integral ``z`` and
         the books (:data:`ARM_BOOKS`)."""
-        nf = 3 if d == 2 else 1
-        axes = ("x", "y", "phi")[:nf]
+        axes = FOUNDATION_AXES[d]
         return (
             *(f"q_f_{a}" for a in axes),
             *(f"q_f_dot_{a}" for a in axes),
-            *(f"z_{a}" for a in ("x", "y")[:d]),
+            *(f"z_{a}" for a in ("x", "y", "z")[:d]),
             *ARM_BOOKS,
         )
 
@@ -320,7 +330,7 @@ class ClosedLoop:
 
     Attributes
     ----------
-    arms : tuple of ffdock._impedance.ImpedanceArm
+    arms : tuple of ffdock._arm.ImpedanceArm
         Each arm's compiled controller.
     kernel : ffdock._impedance.LoopKernel
         The compiled closed loop.
@@ -341,7 +351,7 @@ class ClosedLoop:
         self.robot, self.controller, self.foundation = robot, controller, foundation
         self.model = robot.model
         self.n_arms, self.d, self.nv, self.nb = len(robot.tips), robot.task_dim, robot.nv, robot.nb
-        self.nf = 3 if self.d == 2 else 1
+        self.nf = len(FOUNDATION_AXES[self.d])
         nv, nf, d, na = self.nv, self.nf, self.d, self.n_arms
         if normals is None:
             normals = [np.eye(d)[0]] * na
@@ -366,7 +376,7 @@ class ClosedLoop:
         self.book_slices = [slice(o + 2 * nf + d, o + block) for o in offsets]
         c, fp = controller, foundation
         self.arms = tuple(
-            _impedance.ImpedanceArm(
+            _arm.ImpedanceArm(
                 d=d, offset=int(o), normal=n.tolist(), alpha=c.alpha, M_c=c.M_c, R_c=c.R_c,
                 K_c=c.K_c, mu=c.mu, beta=c.beta, M_f=fp.M_f, I_f=fp.I_f, K_f=fp.K_f,
                 R_f=fp.R_f,

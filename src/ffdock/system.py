@@ -111,6 +111,14 @@ class DockingSystem:
     def __init__(self, scenario: Scenario, *, parts: Sequence[PythonPart] = ()):
         self.scenario = sc = scenario
         self.robot = robot = dy.load_robot(sc.robot.urdf or None, tips=sc.robot.tips or None)
+        if robot.task_dim == 3:
+            raise InputError(
+                "robot.urdf",
+                "has arms that move their tips out of the base's plane",
+                "expected arms in the base's x-y plane: the object and its faces are planar "
+                "(its controller in space is ffdock.impedance.ClosedLoop's; docking needs the "
+                "rigid object in space, not yet)",
+            )
         if robot.task_dim != 2:
             raise InputError("robot.urdf", "is not a planar robot", "expected a planar root joint")
         self.rotor = att.rotor_index(robot, sc.attitude)
