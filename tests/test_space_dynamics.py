@@ -203,13 +203,20 @@ def test_minimal_coordinates_invert_the_configuration_and_recentre_keeps_the_rot
         assert np.abs(np.linalg.norm(q[3:7]) - 1.0) <= 2 * EPS
         assert np.abs(dy.minimal_coordinates(robot, q) - qm).max() <= 4 * EPS * np.abs(qm).max()
         assert not dy.recentre(robot, qm.copy())
-    for a in rng.uniform(np.pi + 1e-6, 2 * np.pi - 1e-6, 50):  # what a piece can leave
+    # What a piece can leave (below 2 pi), and longer vectors, given from outside
+    for a in [
+        *rng.uniform(np.pi + 1e-6, 2 * np.pi - 1e-6, 50),
+        *rng.uniform(2 * np.pi, 6 * np.pi, 20),
+    ]:
         qm = _state(robot, rng, a)
         moved = qm.copy()
         assert dy.recentre(robot, moved)
         assert np.linalg.norm(moved[3:6]) <= np.pi
-        # The same rotation the other way round: theta shorter by 2 pi, its quaternion -q
-        assert np.abs(_quaternion(moved[3:6]) + _quaternion(qm[3:6])).max() <= 4 * EPS
+        # The same rotation: theta shorter by 2 pi k, its quaternion (-1)^k q; the angles to
+        # eps a (a's own round-off, and the argument's of the typed sines)
+        k, tol = round(a / (2 * np.pi)), 4 * EPS * a
+        assert np.linalg.norm(moved[3:6]) == pytest.approx(abs(a - 2 * np.pi * k), abs=tol)
+        assert np.abs(_quaternion(moved[3:6]) - (-1) ** k * _quaternion(qm[3:6])).max() <= tol
         assert np.array_equal(np.delete(moved, [3, 4, 5]), np.delete(qm, [3, 4, 5]))
 
 
@@ -275,13 +282,19 @@ def test_the_generalized_jacobian_predicts_the_tips_along_momentum_conserving_mo
     assert np.abs(np.concatenate([p0 - p, L0 - L])).max() <= 8 * EPS * size
     tol = h**2 / 6 * REACH * (np.linalg.norm(v0[3:6]) + np.abs(theta_dot).sum()) ** 3
     for tip in robot.tips:
+        frame = model.getFrameId(tip)
+
+        def position(q, frame=frame):
+            pin.framesForwardKinematics(model, data, q)
+            return data.oMf[frame].translation[:2].copy()
+
         J_star, drift = dy.generalized_jacobian(robot, robot.data(), q0, tip, (p, L))
         predicted = J_star @ theta_dot + drift
         assert np.linalg.norm(drift) > 1e-3  # the momentum's share is in the prediction
         errors = []
         for step in (10 * h, h):
-            ahead = dy.tip_position(robot, data, pin.integrate(model, q0, step * v0), tip)
-            behind = dy.tip_position(robot, data, pin.integrate(model, q0, -step * v0), tip)
+            ahead = position(pin.integrate(model, q0, step * v0))
+            behind = position(pin.integrate(model, q0, -step * v0))
             errors.append(np.abs((ahead - behind) / (2 * step) - predicted).max())
         assert errors[1] <= tol
         assert 90 <= errors[0] / errors[1] <= 110

@@ -340,7 +340,8 @@ def minimal_coordinates(robot: Robot, q: np.ndarray) -> np.ndarray:
 def recentre(robot: Robot, qm: np.ndarray) -> bool:
     """Re-centre a free-flying root's rotation vector in ``qm`` (nv,) in place; whether it did.
 
-    ``theta`` and ``theta (1 - 2 pi / |theta|)`` are the same rotation. The state's rate
+    ``theta`` and ``theta (1 - 2 pi k / |theta|)`` are the same rotation for any whole k; the
+    nearest whole ``|theta| / (2 pi)`` leaves at most pi (k = 1 below 3 pi). The state's rate
     ``J_r(theta)^-1 omega`` is regular for ``|theta| < 2 pi``: a piece starts with
     ``|theta| <= pi`` (:func:`ffdock.simulate.simulate` calls this where each piece starts),
     so that the base may turn by up to pi within a piece.
@@ -350,7 +351,7 @@ def recentre(robot: Robot, qm: np.ndarray) -> bool:
     a = float(np.linalg.norm(qm[3:6]))
     if a <= np.pi:
         return False
-    qm[3:6] *= 1.0 - 2.0 * np.pi / a
+    qm[3:6] *= 1.0 - 2.0 * np.pi * round(a / (2.0 * np.pi)) / a
     return True
 
 
