@@ -1140,7 +1140,8 @@ def _space_quotes():
 
     rows = {}
     for name, urdf in (("paper", "dual_arm_free_flyer.urdf"), ("three_arm", "tri_arm_free_flyer.urdf"),
-                       ("waypoints", "dual_arm_free_flyer.urdf")):  # fmt: skip
+                       ("waypoints", "dual_arm_free_flyer.urdf"),
+                       ("capture", "dual_arm_free_flyer.urdf")):  # fmt: skip
         text = data_path("urdf", urdf).read_text().replace('type="planar"', 'type="floating"')
         path = Path(tempfile.mkdtemp()) / urdf
         path.write_text(text)
@@ -1154,12 +1155,15 @@ def _space_quotes():
             max(abs(a.t - b.t) for a, b in zip(space.events, plane.events, strict=True)),
             space.momentum_drift()["linear_rel"],
         )
-    order = [rows[n] for n in ("paper", "three_arm", "waypoints")]
+    order = [rows[n] for n in ("paper", "three_arm", "waypoints", "capture")]
     return [
-        ("* - gripping force (bound 1e-5 N) - {} N - {} N - {} N", tuple(r[0] for r in order)),
-        ("* - tip in x and y (bound 1e-7 m) - {} m - {} m - {} m", tuple(r[1] for r in order)),
-        ("* - tip out of the plane (bound 1e-9 m) - {} - {} - {}", tuple(r[2] for r in order)),
-        ("* - RHS evaluations (planar run's) - {} ({}) - {} ({}) - {} ({})",
+        ("* - gripping force (bound 1e-5 N) - {} N - {} N - {} N - {} N",
+         tuple(r[0] for r in order)),
+        ("* - tip in x and y (bound 1e-7 m) - {} m - {} m - {} m - {} m",
+         tuple(r[1] for r in order)),
+        ("* - tip out of the plane (bound 1e-9 m) - {} - {} - {} - {}",
+         tuple(r[2] for r in order)),
+        ("* - RHS evaluations (planar run's) - {} ({}) - {} ({}) - {} ({}) - {} ({})",
          tuple(v for r in order for v in r[3:5])),
         ("The events are the same, within {} s.", (exp1(max(r[5] for r in order)),)),
         ("drifts by {} of what the object carried in the paper run",

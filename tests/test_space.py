@@ -1,6 +1,6 @@
 """A robot in space (a free-flying root): the plane as its exact special case.
 
-The paper's robot, the three-arm robot and the waypoints run, each with its URDF's
+The paper's robot, the three-arm robot, the waypoints and the capture runs, each with its URDF's
 ``base_joint`` a ``type="floating"`` joint (Pinocchio's free flyer, six base DOF), against the
 same scenario on the planar root. Nothing pushes out of the plane (the arms turn about z, the
 object is planar, orbit is free fall), so the runs must agree:
@@ -14,7 +14,7 @@ object is planar, orbit is free fall), so the runs must agree:
 - the total momentum, now a 3-vector each, conserved to 1e-8 of what the object carried, and
   the energy books closed to 1e-8.
 
-Each pair runs once per module (about 0.6 s in all).
+Each pair runs once per module (about 1 s in all).
 """
 
 from __future__ import annotations
@@ -56,6 +56,7 @@ CASES = {  # scenario: its robot's URDF
     "paper": "dual_arm_free_flyer.urdf",
     "three_arm": "tri_arm_free_flyer.urdf",
     "waypoints": "dual_arm_free_flyer.urdf",
+    "capture": "dual_arm_free_flyer.urdf",  # its intercept reads the base's signals
 }
 
 
@@ -163,9 +164,6 @@ def test_what_a_free_flyer_cannot_run_yet_is_one_line(tmp_path):
     urdf = str(_floating(tmp_path, "dual_arm_free_flyer_wheel.urdf"))
     with pytest.raises(InputError, match=r"attitude\.law.*free-flying robot"):
         DockingSystem(load_scenario("reaction_wheel", {"robot.urdf": urdf}))
-    urdf = str(_floating(tmp_path, "dual_arm_free_flyer.urdf"))
-    with pytest.raises(InputError, match=r"path\.law.*'intercept' on a free-flying robot"):
-        DockingSystem(load_scenario("capture", {"robot.urdf": urdf}))
 
 
 def test_the_shipped_floating_urdf_is_the_papers_robot():

@@ -308,9 +308,6 @@ cdef class InterceptPath(Block):
     v_close, t_detumble, tau_filter, tau : float
         Closing speed (m/s), when detumbling begins (s), the twist filter's and the
         detumbling's time constants (s).
-    nv : int
-        The robot's velocity size (its planar root's pose is the state's entries ``0 .. 2``,
-        its rate ``nv .. nv + 2``, in the base's frame).
     docking : PaperPath
         The half circle of the docking phase.
     """
@@ -321,17 +318,19 @@ cdef class InterceptPath(Block):
         ("publish", "sets", "path.normal", 2, True),
         ("publish", "sets", "path.normal_dot", 2, True),
         ("publish", "reads", "object.state", 6, False),
+        ("publish", "reads", "robot.base", 3, False),
+        ("publish", "reads", "robot.base_twist", 3, False),
     )
     cdef readonly int n_arms
-    cdef public int nv
     cdef readonly double v_close, t_detumble, tau_filter, tau, t0
     cdef double[:, ::1] rho, nu
     cdef readonly PaperPath docking
     cdef double[::1] _v, _a
     cdef int v_ref_at, a_ref_at, normal_at, normal_dot_at, object_at  # the ports' (_bound)
+    cdef int base_at, base_twist_at
 
     def __init__(self, squeeze, tip0, pose0, *, double v_close, double t_detumble,
-                 double tau_filter, double tau, int nv, PaperPath docking):
+                 double tau_filter, double tau, PaperPath docking):
         sq = np.array(squeeze, dtype=float).reshape(-1, 2)
         self.n_arms = sq.shape[0]
         tips = np.array(tip0, dtype=float).reshape(self.n_arms, 2)
@@ -340,19 +339,20 @@ cdef class InterceptPath(Block):
         self.rho = np.ascontiguousarray((tips - np.asarray(pose0[:2])) @ back.T)
         self.nu = np.ascontiguousarray(-sq @ back.T)
         self.v_close, self.t_detumble, self.t0 = v_close, t_detumble, docking.t0
-        self.tau_filter, self.tau, self.nv, self.docking = tau_filter, tau, nv, docking
+        self.tau_filter, self.tau, self.docking = tau_filter, tau, docking
         self._v, self._a = np.zeros(2 * self.n_arms), np.zeros(2 * self.n_arms)
 
-    cdef void twist(self, double t, int phase, const double* x, const double* P,
-                    const double* W, const double* measured, double* rate, double* acc,
-                    double* W_dot) noexcept:
+    cdef void twist(self, double t, int phase, const double* base, const double* base_twist,
+                    const double* P, const double* W, const double* measured, double* rate,
+                    double* acc, double* W_dot) noexcept:
         """The reference pose's rate ``rate`` and its acceleration ``acc`` (3 each), and
-        ``W_dot`` (3), by phase (class docstring)."""
-        cdef int nv = self.nv, i
-        cdef double cb = cos(x[2]), sb = sin(x[2]), wb = x[nv + 2]
+        ``W_dot`` (3), by phase (class docstring); ``base`` and ``base_twist`` are the robot's
+        signals (its pose in the plane, its origin's velocity and its rate of turn, world)."""
+        cdef int i
+        cdef double wb = base_twist[2]
         cdef double Wb[3]
-        Wb[0] = cb * x[nv] - sb * x[nv + 1] - wb * (P[1] - x[1])
-        Wb[1] = sb * x[nv] + cb * x[nv + 1] + wb * (P[0] - x[0])
+        Wb[0] = base_twist[0] - wb * (P[1] - base[1])
+        Wb[1] = base_twist[1] + wb * (P[0] - base[0])
         Wb[2] = wb
         for i in range(3):
             if phase == 0 and t < self.t_detumble:
@@ -398,6 +398,8 @@ cdef class InterceptPath(Block):
         self.normal_at = self.offset("path.normal")
         self.normal_dot_at = self.offset("path.normal_dot")
         self.object_at = self.offset("object.state")
+        self.base_at = self.offset("robot.base")
+        self.base_twist_at = self.offset("robot.base_twist")
 
     cdef int publish(self, Evaluation ev) except -1:
         cdef double* sig = &ev.signals[0]
@@ -409,7 +411,8 @@ cdef class InterceptPath(Block):
         cdef int i, phase = ev.mode[0]
         for i in range(3):
             measured[i] = sig[self.object_at + 3 + i]
-        self.twist(ev.t, phase, &ev.x[0], P, P + 3, measured, rate, acc, W_dot)
+        self.twist(ev.t, phase, sig + self.base_at, sig + self.base_twist_at, P, P + 3, measured,
+                   rate, acc, W_dot)
         self.carry(ev.t, phase, P, rate, acc, sig + self.v_ref_at, sig + self.a_ref_at,
                    sig + self.normal_at, sig + self.normal_dot_at)
         if ev.task == RATES:

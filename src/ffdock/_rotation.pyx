@@ -15,7 +15,7 @@ base's angular velocity ``omega`` in the base's own frame; the state's rate is t
 regular for ``a < 2 pi``. :func:`ffdock.dynamics.recentre` keeps ``a <= pi`` at every
 piece's start. Pinocchio computes the same maps (``exp3``, ``Jlog3``) for one pose at a
 time from Python; these are the compiled right-hand side's, checked against them in
-``tests/test_dynamics.py``.
+``tests/test_space_dynamics.py``.
 """
 
 from libc.math cimport atan2, cos, sin, sqrt

@@ -109,7 +109,7 @@ class InterceptParams(PathParams):
         docking = paths.PaperPath(squeeze, tip0, A=tr.A, R=tr.R, t0=tr.t0, t_end=tr.t_end)
         return paths.InterceptPath(
             squeeze, tip0, np.array(pose0), v_close=self.v_close, t_detumble=self.t_detumble,
-            tau_filter=self.tau_filter, tau=self.tau, nv=0, docking=docking,
+            tau_filter=self.tau_filter, tau=self.tau, docking=docking,
         )  # fmt: skip
 
     def predict(self, t: np.ndarray, pose0, twist0, trajectory: Trajectory) -> np.ndarray:

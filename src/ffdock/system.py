@@ -202,15 +202,6 @@ class DockingSystem:
             offsets=[p.states.start for p in self.parts_of("controller")], size=self.size,
         )  # fmt: skip
         self.path = sc.path.kernel(self.squeeze, self.tip0, sc.trajectory)
-        if hasattr(self.path, "nv"):  # a path that reads the base's pose and twist
-            if robot.floating:
-                raise InputError(
-                    "path.law",
-                    f"is {sc.path.law!r} on a free-flying robot",
-                    "expected a path that does not read the base's planar state (paper, "
-                    "waypoints): the intercept of a target in space is not yet",
-                )
-            self.path.nv = robot.nv
         self._compose(added)
         self._q = np.zeros(robot.nq)
         self._v = slice(nv, 2 * nv)
