@@ -12,6 +12,7 @@ The extensions (each ``src/ffdock/<name>.pyx`` with its ``.pxd``):
 - ``ffdock._impedance``: the controller, the virtual foundation and the closed loop;
   ``ffdock._transpose``: the transposed-Jacobian controller's loop;
 - ``ffdock._system``: the blocks' interface and the parts' blocks, composed from them;
+  ``ffdock._object3``: the object as a rigid body in space (its dynamics Pinocchio's);
   ``ffdock._kernel``: the kernel that runs them (the docking system's right-hand side);
   ``ffdock._forces``: the wrenches other parts put on the robot, and the impulse;
 - ``ffdock._paths``: the docking paths' blocks; ``ffdock._attitude``: the attitude law's.
@@ -42,7 +43,7 @@ from hatchling.builders.hooks.plugin.interface import BuildHookInterface
 PACKAGE = Path("src", "ffdock")
 #: The compiled modules, in the order they cimport one another.
 EXTENSIONS = (
-    "_rotation", "_grasp", "_limits", "_impedance", "_transpose", "_system", "_kernel", "_forces", "_paths",
+    "_rotation", "_grasp", "_limits", "_impedance", "_transpose", "_system", "_object3", "_kernel", "_forces", "_paths",
     "_attitude",
 )  # fmt: skip
 #: What compiling them needs (Cython; setuptools' build_ext; SciPy's cython_lapack.pxd), asked

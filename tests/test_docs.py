@@ -61,6 +61,7 @@ PUBLIC = {
             "result", "sweep", "montecarlo", "noise", "plots", "viz", "cli", "errors", "io",
         )
     },
+    "ffdock.body3": "api/grasp.html",
     "ffdock.path_laws": "api/paths.html",
     "ffdock.path_end": "api/paths.html",
     "ffdock.capture": "api/capture.html",

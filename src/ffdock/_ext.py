@@ -2,8 +2,8 @@
 
 The physics is compiled from Cython when pip builds ffdock (``hatch_build.py``):
 :mod:`ffdock._grasp`, :mod:`ffdock._limits`, :mod:`ffdock._impedance`, :mod:`ffdock._transpose`,
-:mod:`ffdock._system`, :mod:`ffdock._paths` and :mod:`ffdock._attitude`. A
-checkout used from ``PYTHONPATH=src`` must build them in place first
+:mod:`ffdock._system`, :mod:`ffdock._object3`, :mod:`ffdock._paths` and
+:mod:`ffdock._attitude`. A checkout used from ``PYTHONPATH=src`` must build them in place first
 (``python hatch_build.py``) and again after editing a ``.pyx`` or ``.pxd``;
 :func:`load` says so instead of running an old build.
 """

@@ -1,0 +1,262 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True
+# cython: initializedcheck=False
+"""The object as a rigid body in space, compiled: its state's rates from Pinocchio.
+
+The state of the object (12 entries, world frame): the position ``p`` of its centre of mass
+(m), the rotation vector ``theta`` of its orientation, ``R = exp([theta]x)``
+(:mod:`ffdock._rotation`, as the robot's floating base), the velocity ``v`` of its centre
+(m/s) and its angular velocity ``omega`` (rad/s). Its rates are
+
+- ``p_dot = v`` and ``theta_dot = J_l(theta)^-1 omega = J_r(theta)^-1 omega_b``, with
+  ``omega_b = R^T omega`` (``J_l = R J_r``; the compiled ``rv_rate``);
+- the accelerations, which are Pinocchio's: :class:`RigidBody3` holds a ``pin.Model`` of one
+  body on a ``JointModelFreeFlyer`` (its centre at the joint's origin, its inertia tensor in
+  its own frame, no gravity) and calls ``pin.aba`` with the total wrench as the joint's
+  external force. No Euler equation is written here.
+
+Pinocchio's free flyer reads ``q = (p, quaternion)`` and the body-frame twist
+``v_q = (R^T v, R^T omega)``; ``aba`` returns ``a = d v_q / dt``, the derivative of those
+body-frame coordinates. Differentiating ``v_b = R^T v`` and ``omega_b = R^T omega`` with
+``R_dot = R [omega_b]x``:
+
+    ``a_lin = R^T v_dot - omega_b x v_b``, ``a_ang = R^T omega_dot - omega_b x omega_b``,
+
+so the world's accelerations are ``v_dot = R (a_lin + omega_b x v_b)`` and
+``omega_dot = R a_ang`` (``tests/test_object3.py`` checks them against Newton-Euler typed in).
+
+The wrench is that of the contacts and of ``object.wrench``: each arm's force ``f_k`` acts
+on its tip, the object receives ``-f_k`` at the tip's point ``r_k``, so ``F = F_ext - sum f_k``
+and ``tau = tau_ext - sum (r_k - p) x f_k`` about the centre, world axes, then turned into the
+body's frame for Pinocchio (``F_b = R^T F``, ``tau_b = R^T tau``).
+
+Cost: one evaluation is one Python call of ``pin.aba`` on the one-body model with its
+external force, bound once to live arrays (as :class:`ffdock.robot_pass.RobotPass` binds the
+robot's pass), and about 150 floating-point operations around it: the call takes 1.4 us,
+against 3.6 us for one ``pin.aba`` on the paper's planar robot (3.9 us on its free flyer),
+best of five repeats on the development machine.
+
+The chart ``theta`` is regular for ``|theta| < 2 pi``: whoever integrates the state
+re-centres it where a piece starts, as :func:`ffdock.dynamics.recentre` does the robot's
+(``theta (1 - 2 pi / |theta|)`` once ``|theta| > pi``).
+"""
+
+from functools import partial
+
+import numpy as np
+import pinocchio as pin
+
+from ffdock._rotation cimport rv_matrix, rv_quaternion, rv_rate
+from ffdock._system cimport RATES, Block, Evaluation
+
+
+cdef inline void _cross(const double* a, const double* b, double* out) noexcept nogil:
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+cdef inline void _turn(const double* R, const double* a, double* out,
+                       bint transposed) noexcept nogil:
+    """``out = R a`` or, ``transposed``, ``R^T a`` (``R`` row-major 3 x 3)."""
+    cdef int i
+    for i in range(3):
+        if transposed:
+            out[i] = R[i] * a[0] + R[3 + i] * a[1] + R[6 + i] * a[2]
+        else:
+            out[i] = R[3 * i] * a[0] + R[3 * i + 1] * a[1] + R[3 * i + 2] * a[2]
+
+
+def _flat(value, int size, str expected):
+    """``value`` as a C-contiguous array of ``size`` floats, or an error saying ``expected``."""
+    arr = np.ascontiguousarray(value if value is not None else (), dtype=float).reshape(-1)
+    if arr.shape[0] != size:
+        raise ValueError(f"RigidBody3: expected {expected}")
+    return arr
+
+
+cdef class RigidBody3:
+    """The object, a free rigid body in space (module docstring); its dynamics Pinocchio's.
+
+    Parameters
+    ----------
+    mass : float
+        kg.
+    inertia : array_like
+        The rotational inertia about its centre of mass, (3, 3), kg m^2, in its own frame
+        (:class:`ffdock.body3.Object3Params` checks it).
+
+    Attributes
+    ----------
+    model, data : pinocchio.Model, pinocchio.Data
+        The free flyer of one body (joint 1, its inertia ``model.inertias[1]``; gravity zero,
+        the object falls freely with the robot) and the data the calls run on.
+    """
+
+    def __init__(self, *, double mass, inertia):
+        tensor = np.asarray(inertia, dtype=float).reshape(3, 3)
+        model = pin.Model()
+        model.gravity = pin.Motion.Zero()
+        joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "object")
+        model.appendBodyToJoint(joint, pin.Inertia(mass, np.zeros(3), tensor), pin.SE3.Identity())
+        self.mass, self.model, self.data = mass, model, model.createData()
+        q, v, tau = np.zeros(7), np.zeros(6), np.zeros(6)
+        fext = pin.StdVec_Force()
+        for _ in range(model.njoints):
+            fext.append(pin.Force.Zero())
+        self._q, self._v = q, v
+        self._fext = fext[joint].vector  # a live view of the joint's external force
+        self._aba = partial(pin.aba, model, self.data, q, v, tau, fext)
+        self._ddq = self.data.ddq  # a live view: aba writes its result there
+
+    cdef void configure(self, const double* x, double* R) noexcept:
+        """Pinocchio's ``q`` and body-frame ``v`` of the state ``x`` (12,), and ``R`` (3 x 3)."""
+        cdef int i
+        rv_matrix(&x[3], R)
+        for i in range(3):
+            self._q[i] = x[i]
+        rv_quaternion(&x[3], &self._q[3])
+        _turn(R, &x[6], &self._v[0], True)
+        _turn(R, &x[9], &self._v[3], True)
+
+    cdef int rates(self, const double* x, int n, const double* points, const double* forces,
+                   const double* wrench, double* dx) except -1:
+        """``dx`` (12,): the rates of the state ``x`` (12,) under the opposites of the ``n``
+        forces on the tips ``forces[3k:3k+3]``, at ``points[3k:3k+3]`` (world), and the
+        ``wrench`` (force at the centre, N, then torque, N m, world) unless it is NULL."""
+        cdef double R[9]
+        cdef double F[3]
+        cdef double tau[3]
+        cdef double r[3]
+        cdef double m[3]
+        cdef double w_v[3]
+        cdef double acc[3]
+        cdef int i, k
+        self.configure(x, R)
+        for i in range(3):
+            F[i] = wrench[i] if wrench != NULL else 0.0
+            tau[i] = wrench[3 + i] if wrench != NULL else 0.0
+        for k in range(n):
+            for i in range(3):
+                r[i] = points[3 * k + i] - x[i]
+            _cross(r, &forces[3 * k], m)
+            for i in range(3):
+                F[i] -= forces[3 * k + i]
+                tau[i] -= m[i]
+        _turn(R, F, &self._fext[0], True)
+        _turn(R, tau, &self._fext[3], True)
+        self._aba()
+        for i in range(3):
+            dx[i] = x[6 + i]
+        rv_rate(&x[3], &self._v[3], &dx[3])
+        _cross(&self._v[3], &self._v[0], w_v)
+        for i in range(3):
+            acc[i] = self._ddq[i] + w_v[i]
+        _turn(R, acc, &dx[6], False)
+        _turn(R, &self._ddq[3], &dx[9], False)
+        return 0
+
+    # ----------------------------------------------------------------------- from Python
+
+    def state_rates(self, state, points=None, forces=None, wrench=None):
+        """:meth:`rates` from Python: ``state`` (12,), ``points`` and ``forces`` (n, 3) (the
+        forces on the tips), ``wrench`` (6,) or None; the rates (12,)."""
+        cdef double[::1] x = np.ascontiguousarray(state, dtype=float).reshape(-1)
+        if x.shape[0] != 12:
+            raise ValueError("RigidBody3: expected a state of 12 entries")
+        cdef int n = np.size(forces) // 3 if forces is not None else 0
+        cdef double[::1] pts = _flat(points, 3 * n, f"points of shape ({n}, 3), as the forces")
+        cdef double[::1] f = _flat(forces, 3 * n, "forces of shape (n, 3)")
+        cdef double[::1] w = None
+        if wrench is not None:
+            w = _flat(wrench, 6, "a wrench of 6 entries")
+        out = np.empty(12)
+        cdef double[::1] dx = out
+        self.rates(&x[0], n, &pts[0] if n else NULL, &f[0] if n else NULL,
+                   &w[0] if w is not None else NULL, &dx[0])
+        return out
+
+    def accelerate(self, state, points=None, forces=None, wrench=None):
+        """The accelerations ``(v_dot, omega_dot)`` (6,), world, of :meth:`state_rates`."""
+        return self.state_rates(state, points, forces, wrench)[6:]
+
+    def _configured(self, state):
+        cdef double[::1] x = np.ascontiguousarray(state, dtype=float).reshape(-1)
+        cdef double R[9]
+        if x.shape[0] != 12:
+            raise ValueError("RigidBody3: expected a state of 12 entries")
+        self.configure(&x[0], R)
+        return np.asarray(self._q), np.asarray(self._v)
+
+    def kinetic_energy(self, state):
+        """The kinetic energy (J) at ``state`` (12,): Pinocchio's ``computeKineticEnergy``."""
+        q, v = self._configured(state)
+        return float(pin.computeKineticEnergy(self.model, self.data, q, v))
+
+    def momentum(self, state):
+        """``(p, L)`` (3,) each at ``state`` (12,): the linear momentum (kg m/s) and the angular
+        momentum about the world's origin (kg m^2/s), world axes: the body's spatial momentum
+        ``I v_q`` (Pinocchio's ``Inertia * Motion``) carried to the world's origin by its
+        placement (``SE3.act``)."""
+        q, v = self._configured(state)
+        pin.forwardKinematics(self.model, self.data, q, v)
+        h = self.data.oMi[1].act(self.model.inertias[1] * self.data.v[1])
+        return np.array(h.linear), np.array(h.angular)
+
+
+cdef class ObjectBlock3(Block):
+    """The object in space (:class:`RigidBody3`): its state (12) as the signal
+    ``object.state``; its rates under the contacts' forces (``contact.force``, 3 per arm, on
+    the tips: the object receives their opposites at ``tip.pos``) and the wrench
+    ``object.wrench`` that other parts add (force at its centre, N, then torque, N m, world);
+    its accelerations ``(v_dot, omega_dot)`` as ``object.acc`` (world), in the right-hand
+    side only, as the planar :class:`ffdock._system.ObjectBlock`."""
+
+    PORTS = (
+        ("publish", "sets", "object.state", 12, False),
+        ("evaluate", "reads", "contact.force", 3, True),
+        ("evaluate", "reads", "tip.pos", 3, True),
+        ("evaluate", "sums", "object.wrench", 6, False),
+        ("evaluate", "sets", "object.acc", 6, False),
+    )
+
+    def __init__(self, RigidBody3 body, int n_arms):
+        self.body, self.n_arms = body, n_arms
+
+    def _bound(self, signals):
+        self.object_state_at = self.offset("object.state")
+        self.force_at = self.offset("contact.force")
+        self.tip_pos_at = self.offset("tip.pos")
+        self.wrench_at = self.offset("object.wrench")
+        self.acc_at = self.offset("object.acc")
+
+    cdef int publish(self, Evaluation ev) except -1:
+        cdef int i
+        for i in range(12):
+            ev.signals[self.object_state_at + i] = ev.x[self.state + i]
+        return 0
+
+    cdef int evaluate(self, Evaluation ev) except -1:
+        cdef int i, o = self.state
+        cdef double* sig = &ev.signals[0]
+        if ev.task != RATES:
+            return 0
+        self.body.rates(&ev.x[o], self.n_arms, sig + self.tip_pos_at, sig + self.force_at,
+                        sig + self.wrench_at, &ev.dx[o])
+        for i in range(6):
+            sig[self.acc_at + i] = ev.dx[o + 6 + i]
+        return 0
+
+    def run(self, x, signals):
+        """The block's stages on one state from Python (tests): ``publish`` then ``evaluate``
+        of a right-hand side at the whole state ``x`` on the signal array ``signals`` that
+        the block was bound to (:meth:`Block.bind`); the rates of ``x`` (its own block set,
+        the rest zero)."""
+        cdef Evaluation ev = Evaluation(0, 0, 0)
+        ev.task, ev.t = RATES, 0.0
+        ev.x = np.ascontiguousarray(x, dtype=float)
+        ev.mode = np.zeros(1, dtype=np.intc)
+        rates = np.zeros(ev.x.shape[0])
+        ev.dx, ev.signals = rates, signals
+        self.publish(ev)
+        self.evaluate(ev)
+        return rates
