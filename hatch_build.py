@@ -14,6 +14,7 @@ The extensions (each ``src/ffdock/<name>.pyx`` with its ``.pxd``):
 - ``ffdock._system``: the blocks' interface and the parts' blocks, composed from them;
   ``ffdock._kernel``: the kernel that runs them (the docking system's right-hand side);
   ``ffdock._forces``: the wrenches other parts put on the robot, and the impulse;
+  ``ffdock._contact3``: a tip against a plane face of an object in space;
 - ``ffdock._paths``: the docking paths' blocks; ``ffdock._attitude``: the attitude law's.
 
 Built once per source: the built modules are kept in the checkout, under
@@ -42,7 +43,7 @@ from hatchling.builders.hooks.plugin.interface import BuildHookInterface
 PACKAGE = Path("src", "ffdock")
 #: The compiled modules, in the order they cimport one another.
 EXTENSIONS = (
-    "_rotation", "_grasp", "_limits", "_impedance", "_transpose", "_system", "_kernel", "_forces", "_paths",
+    "_rotation", "_grasp", "_limits", "_impedance", "_transpose", "_system", "_contact3", "_kernel", "_forces", "_paths",
     "_attitude",
 )  # fmt: skip
 #: What compiling them needs (Cython; setuptools' build_ext; SciPy's cython_lapack.pxd), asked
