@@ -349,8 +349,9 @@ def test_slide_to_rest_over_the_coulomb_distance(slide):
     exp(-t / tau)`` (solved here), and the anchor has slid the tip's path less that
     stretch: the slip distance ``v0^2 / (2 mu_k g_eff) - mu_k F / K_p`` but terms in
     ``exp(-t_e / tau)`` (the tip stops ``v0^2 / (2 mu_k g_eff)`` along, the pad's stretch
-    beyond the anchor; their budget is twice that exponential). Times and lengths at the
-    integration's tolerance (1e-9)."""
+    beyond the anchor; their budget is twice that exponential); stuck, the tip springs back
+    onto the anchor as the pad's damped oscillator. Times and lengths at the integration's
+    tolerance (1e-9)."""
     P, v0, e, M = slide["P"], slide["v0"], slide["e"], slide["M"]
     g = MU_K * P / M
     t_e = brentq(lambda t: v0 - g * t - MU_K * P / R_P * math.exp(-t / TAU), 0.0, v0 / g,
@@ -358,8 +359,8 @@ def test_slide_to_rest_over_the_coulomb_distance(slide):
     assert [name for _, name in slide["events"]] == ["slip_on", "slip_off"]
     assert slide["events"][0][0] == 0.0
     assert slide["events"][1][0] == pytest.approx(t_e, abs=1e-9)
-    (sliding, slipping), (_, sticking) = slide["pieces"]
-    assert slipping and not sticking
+    (sliding, slipping), (sticking, stuck) = slide["pieces"]
+    assert slipping and not stuck
     for t in np.linspace(0.0, t_e, 5):
         y = sliding.sol(t)
         np.testing.assert_allclose(y[3:6], (v0 - g * t) * e, atol=1e-9)
@@ -371,6 +372,17 @@ def test_slide_to_rest_over_the_coulomb_distance(slide):
     np.testing.assert_allclose(end[7:9], slide["sigma0"] + slid * slide["e_face"], atol=1e-9)
     budget = 2.0 * MU_K * P / K_P * math.exp(-t_e / TAU)
     assert abs(slid - (v0**2 / (2 * g) - MU_K * P / K_P)) < budget
+    # stuck, the tip springs back onto its anchor: m s'' + R_p s' + K_p s = 0 from the stretch
+    # and the speed it had, underdamped here
+    rate, w_d = R_P / (2 * M), math.sqrt(K_P / M - (R_P / (2 * M)) ** 2)
+    w_e = v0 - g * t_e
+    anchor = slide["tip0"] + slid * e
+    for t in np.linspace(t_e, 0.8, 7):
+        u = t - t_e
+        s = math.exp(-rate * u) * (
+            stretch * math.cos(w_d * u) + (w_e + rate * stretch) / w_d * math.sin(w_d * u)
+        )
+        np.testing.assert_allclose(sticking.sol(t)[:3], anchor + s * e, atol=1e-9)
 
 
 # ----------------------------------------------------------------- 3. the books
