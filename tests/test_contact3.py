@@ -218,11 +218,11 @@ def compression_along(face, motion, t):
 def test_normal_force_along_the_normal(params):
     """A tip pressing a tilted, moving and turning face, moving relative to it along the
     normal only: the force on the tip is ``+F n`` (out of the face), ``F`` the normal law
-    typed here at the compression ``(c - tip) . n`` (scipy's rotation). The compression's
-    rate and second rate are the fourth-order central differences of that compression along
-    a motion of constant accelerations (``h = 1e-3`` s: truncation ``h^4`` about 1e-11,
+    typed here at the compression ``(c - tip) . n`` (scipy's rotation). Along a motion that
+    also slides on the face, the compression's rate and second rate are the fourth-order
+    central differences of that compression along a motion of constant accelerations (``h = 1e-3`` s: truncation ``h^4`` about 1e-11,
     round-off 1e-17 / h^2 about 1e-11; checked to FD = 1e-9), and the block's normal rate
-    (its account stage) is ``dF/dt`` from them."""
+    (its account stage) is ``dF/dt`` at those rates (to round-off)."""
     rng = np.random.default_rng(4)
     law = params.kernel()
     face = Face3(rng.normal(size=3), rng.normal(size=3) * 0.1)
@@ -249,6 +249,9 @@ def test_normal_force_along_the_normal(params):
         assert out["compression"] == pytest.approx(delta, rel=ROUND)
         assert out["compression_rate"] == pytest.approx(delta_dot, rel=1e-9, abs=1e-14)
 
+        # the rates along a motion that also slides on the face (w with a part along t_i)
+        tip_vel = tip_vel + rng.normal(size=2) @ np.array([t1, t2]) * 0.1
+        _, out, _ = bench(x, [1], tip, tip_vel, body, tip_acc, acc)
         h = 1e-3
         motion = (body, acc, tip, tip_vel, tip_acc)
         f = [compression_along(face, motion, k * h) for k in (-2, -1, 0, 1, 2)]
@@ -257,14 +260,16 @@ def test_normal_force_along_the_normal(params):
         assert out["compression_rate"] == pytest.approx(rate, abs=FD)
         ddot = compression_acceleration3(face, tip, tip_vel, tip_acc, body, acc)
         assert ddot == pytest.approx(second, abs=FD)
+        # the normal rate the block's account stage gives: dF/dt typed here, at the rates
+        # just checked
+        delta_dot = out["compression_rate"]
         if isinstance(params, ContactParams):
-            rate_ref = params.K_g * delta_dot + params.R_g * second
+            rate_ref = params.K_g * delta_dot + params.R_g * ddot
         else:
-            rate_ref = (
-                params.n * delta ** (params.n - 1) * delta_dot * (params.K + params.lam * delta_dot)
-                + delta**params.n * params.lam * second
-            )
-        assert bench.normal_rate == pytest.approx(rate_ref, rel=1e-9, abs=1e-9)
+            rate_ref = (params.n * delta ** (params.n - 1) * delta_dot
+                        * (params.K + params.lam * delta_dot)
+                        + delta**params.n * params.lam * ddot)  # fmt: skip
+        assert bench.normal_rate == pytest.approx(rate_ref, rel=ROUND)
 
 
 # ----------------------------------------------------------------- 2. Coulomb in the face's plane
