@@ -404,7 +404,7 @@ def cycle():
     bench, body, (n, t1, t2, c), _, tip0 = pressed_tip(rng, P / K_G)
 
     def load(t):
-        turn = 2.0 * t
+        turn = 5.0 * t
         pulse = 2.0 * MU_S * P * math.exp(-(((t - 0.3) / 0.1) ** 2))
         return pulse * (math.cos(turn) * t1 + math.sin(turn) * t2) - P * n
 
@@ -444,6 +444,32 @@ def test_books_close_across_stick_slip_stick(cycle):
             assert d >= last_d - 1e-12 and friction >= last_friction - 1e-12
             last_d, last_friction = d, friction
     assert last_friction > 0.1  # the slip dissipated: the check above saw it
+
+
+def test_coulomb_cone_along_a_turning_slip(cycle):
+    """Coulomb's law in the face's plane along :func:`cycle`'s turning pull: sticking, the
+    pad's force stays inside the cone, ``|F_t| <= mu_s F`` (plus the switch's hysteresis);
+    slipping, it is on the kinetic cone, ``|F_t| = mu_k F``, against the slip velocity
+    (``F_t . v = -|F_t| |v|``), both to round-off, while the slip's direction turns (by more
+    than 30 deg: the law is checked in two dimensions)."""
+    directions = []
+    for sol, slipping in cycle["pieces"]:
+        for t in np.linspace(sol.t[0], sol.t[-1], 40):
+            _, out, _ = cycle["run"](t, sol.sol(t), slipping)
+            f_t = np.array([out["tangential_1"], out["tangential_2"]])
+            F = out["normal"]
+            if not slipping:
+                # at the slip's event the guard is H to the root finder's round-off
+                assert np.linalg.norm(f_t) <= MU_S * F + SWITCH_HYSTERESIS + ROUND * F
+                continue
+            v = np.array([out["slip_velocity_1"], out["slip_velocity_2"]])
+            assert np.linalg.norm(f_t) == pytest.approx(MU_K * F, rel=ROUND)
+            if np.linalg.norm(v) > 1e-6:  # m/s; at the ends of the slip it passes zero
+                cos = f_t @ v / (np.linalg.norm(f_t) * np.linalg.norm(v))
+                assert cos == pytest.approx(-1.0, abs=ROUND)
+                directions.append(v / np.linalg.norm(v))
+    turned = math.degrees(math.acos(np.clip(directions[0] @ directions[-1], -1, 1)))
+    assert turned > 30.0
 
 
 def test_opening_with_a_stretched_pad_is_a_jump_into_D():
