@@ -511,3 +511,51 @@ def test_layout_names_what_the_switches_set(coulomb):
         assert (block.GUARDS[slip.guard], block.MODES[slip.mode]) == ("slip", "slipping")
         assert [block.MODES[i] for i in contact.clears] == ["slipping"]
         assert {b.source for b in block.BOOKS} >= {"D", "D_friction", "potential", "power"}
+
+
+def test_books_close_with_a_free_turning_object():
+    """A free light object (mass M_O, isotropic inertia I_O: its rotation ``I_O omega' =
+    torque`` exactly, its attitude integrated as ``R' = [omega]x R``) spinning, and a free
+    tip pushed onto one of its tilted faces by a constant force P; the object receives the
+    opposite of the force on the tip, at the tip. The bodies' kinetic energy, the contact's
+    stored and dissipated books and the push's work close, ``T + V + D + D_friction - W_P =
+    const``, through a stick and a slip: the block's books against the work its force does on
+    both bodies, the face moving and turning. The push does 1.8 J at rtol 1e-11: 2e-11 J."""
+    rng = np.random.default_rng(7)
+    m, M_O, I_O = 1.0, 2.0, 0.05
+    face = Face3(rng.normal(size=3), rng.normal(size=3) * 0.05)
+    bench = Bench(coulomb_law(), face)
+    rot0 = Rotation.from_rotvec(rng.normal(size=3))
+    (t1b, t2b), centre = face.tangents, rot0.apply(face.centre)
+    tip0 = centre + rot0.apply(t1b) * 0.01  # touching, the object's centre at the origin
+    push = -10.0 * rot0.apply(face.normal)
+    omega0, v_tip0 = rng.normal(size=3) * 0.5, rng.normal(size=3) * 0.05
+    sigma0 = [(tip0 - centre) @ rot0.apply(t) for t in (t1b, t2b)]
+    y0 = np.concatenate([tip0, v_tip0, np.zeros(6), omega0, rot0.as_matrix().ravel(),
+                         [0.0, *sigma0, 0.0, 0.0, 0.0], [0.0]])  # fmt: skip
+
+    def run(y, slipping):
+        R = y[15:24].reshape(3, 3)
+        body = np.concatenate([y[6:9], Rotation.from_matrix(R).as_rotvec(), y[9:12], y[12:15]])
+        dx, out, guards = bench(y[24:30], [1, int(slipping)], y[:3], y[3:6], body)
+        f, w = bench.force, y[12:15]
+        wx = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+        rates = [y[3:6], (f + push) / m, y[9:12], -f / M_O, np.cross(y[:3] - y[6:9], -f) / I_O,
+                 (wx @ R).ravel(), dx, [push @ y[3:6]]]  # fmt: skip
+        return np.concatenate(rates), out, guards
+
+    pieces, events = hybrid(lambda t, y, s: run(y, s)[0], lambda t, y, s: run(y, s)[2][2], y0,
+                            t_end=0.3)  # fmt: skip
+    assert [name for _, name in events] == ["slip_on"]
+
+    def energy(y, slipping):
+        _, out, guards = run(y, slipping)
+        assert guards[0] > 0  # in contact throughout
+        kinetic = m * y[3:6] @ y[3:6] + M_O * y[9:12] @ y[9:12] + I_O * y[12:15] @ y[12:15]
+        return 0.5 * kinetic + out["potential"] + y[24] + y[29] - y[30]
+
+    start = energy(y0, False)
+    for sol, slipping in pieces:
+        for t in np.linspace(sol.t[0], sol.t[-1], 30):
+            assert energy(sol.sol(t), slipping) == pytest.approx(start, abs=2e-11)
+    assert pieces[-1][0].y[30, -1] > 1.0  # the push did work: the check above saw it
