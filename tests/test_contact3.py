@@ -559,3 +559,91 @@ def test_books_close_with_a_free_turning_object():
         for t in np.linspace(sol.t[0], sol.t[-1], 30):
             assert energy(sol.sol(t), slipping) == pytest.approx(start, abs=2e-11)
     assert pieces[-1][0].y[30, -1] > 1.0  # the push did work: the check above saw it
+
+
+def test_contact_made_and_opened_books_its_jump():
+    """A free tip thrown obliquely at a tilted face from 1 mm off it, the block's switches
+    applied as :mod:`ffdock.hybrid` says (the contact made where its switch rises through
+    SWITCH_HYSTERESIS, its pad anchored at ``touch``; opened where it falls, the gripper's end
+    left free at ``compression``, the slip cleared; the slip toggled on its guard): the tip
+    hits, slips, bounces off with the pad stretched, and the energy the pad held is booked
+    into ``D`` (the block's JUMPS). The tip's kinetic energy and the books then close, ``T +
+    V + D + D_friction = T(0)`` (the face is fixed): 0.065 J at rtol 1e-11, to 1e-12 J."""
+    rng = np.random.default_rng(8)
+    m = 1.0
+    bench, body, (n, t1, t2, c), (e, _), tip0 = pressed_tip(rng, -1e-3)  # 1 mm off the face
+    block = bench.block
+    states = block.STATES
+    contact, slip = block.SWITCHES
+    y = np.concatenate([tip0, -0.2 * n + 0.3 * e, np.zeros(6)])
+    mode, t, t_end, events, jumps = [0, 0], 0.0, 0.1, [], []
+
+    def run(y, mode):
+        dx, out, guards = bench(y[6:], mode, y[:3], y[3:6], body)
+        return np.concatenate([y[3:6], bench.force / m, dx]), out, guards
+
+    def toggle(y, mode, which):
+        """The switch ``which`` applied at ``y`` (``sets``, ``releases``, ``clears``, the jump)."""
+        _, before, _ = run(y, mode)
+        y, mode = y.copy(), list(mode)
+        sw = (contact, slip)[which]
+        mode[sw.mode] = 1 - mode[sw.mode]
+        on = mode[sw.mode] == 1
+        for state, output in sw.sets if on else sw.releases:
+            y[6 + state] = before[output]
+        if not on:
+            for cleared in sw.clears:
+                mode[cleared] = 0
+        _, after, _ = run(y, mode)
+        for output, state, sign in block.JUMPS["switch"]:
+            jump = sign * (after[output] - before[output])
+            y[6 + states.index(state)] += jump
+            jumps.append((jump, 0.5 * K_P * (before["slip_1"] ** 2 + before["slip_2"] ** 2)))
+        events.append((sw.on if on else sw.off, t))
+        return y, mode
+
+    pieces = []
+    while t < t_end:
+        for which, sw in enumerate((contact, slip)):
+            g = run(y, mode)[2][sw.guard]
+            live = which == 0 or mode[0] == 1
+            if live and ((g > SWITCH_HYSTERESIS) if not mode[sw.mode] else
+                         (g < -SWITCH_HYSTERESIS)):  # fmt: skip
+                y, mode = toggle(y, mode, which)
+        watched = [(contact, 0)] + ([(slip, 1)] if mode[0] else [])
+        fns = []
+        for sw, _ in watched:
+            sign = 1.0 if mode[sw.mode] else -1.0
+
+            def fn(tt, yy, sw=sw, sign=sign, md=tuple(mode)):
+                return run(yy, list(md))[2][sw.guard] + sign * SWITCH_HYSTERESIS
+
+            fn.terminal, fn.direction = True, (-1 if mode[sw.mode] else 1)
+            fns.append(fn)
+        sol = solve_ivp(lambda tt, yy, md=tuple(mode): run(yy, list(md))[0], (t, t_end), y,
+                        method="DOP853", rtol=RTOL, atol=ATOL, events=fns,
+                        dense_output=True)  # fmt: skip
+        pieces.append((sol, tuple(mode)))
+        if sol.status != 1:
+            break
+        hit = next(i for i, te in enumerate(sol.t_events) if len(te))
+        t, y = sol.t_events[hit][0], sol.y_events[hit][0]
+        y, mode = toggle(y, mode, watched[hit][1])
+    names = [name for name, _ in events]
+    assert names[0] == "contact_on" and names[-1] == "contact_lost" and "slip_on" in names
+    assert jumps[0][0] == pytest.approx(0.0, abs=1e-15)  # made unstretched: no jump
+    opened = names.index("contact_lost")
+    jump, pad = jumps[opened]
+    assert jump == pytest.approx(pad, rel=ROUND) and pad > 1e-4  # J: the pad's energy ...
+    total = 0.5 * m * (0.2**2 + 0.3**2)
+    last_d = 0.0
+    for sol, md in pieces:
+        for tt in np.linspace(sol.t[0], sol.t[-1], 30):
+            yy = sol.sol(tt)
+            _, out, _ = run(yy, list(md))
+            d = yy[6] + yy[11]  # ... went into D; with the friction's
+            assert 0.5 * m * yy[3:6] @ yy[3:6] + out["potential"] + d == pytest.approx(
+                total, abs=1e-12
+            )
+            assert d >= last_d - 1e-15
+            last_d = d
