@@ -7,6 +7,7 @@ for a checkout used from ``PYTHONPATH=src``; an editable install does the same.
 
 The extensions (each ``src/ffdock/<name>.pyx`` with its ``.pxd``):
 
+- ``ffdock._rotation``: a free-flying body's rotation vector (its matrix, quaternion, rate);
 - ``ffdock._grasp``: the contact laws and the floating object;
 - ``ffdock._limits``: each arm's force sensor and the force-limit laws;
 - ``ffdock._arm``: one arm's controller and virtual foundation; ``ffdock._impedance``: the
@@ -16,6 +17,7 @@ The extensions (each ``src/ffdock/<name>.pyx`` with its ``.pxd``):
   ``ffdock._object3``: the object as a rigid body in space (its dynamics Pinocchio's);
   ``ffdock._kernel``: the kernel that runs them (the docking system's right-hand side);
   ``ffdock._forces``: the wrenches other parts put on the robot, and the impulse;
+  ``ffdock._contact3``: a tip against a plane face of an object in space;
 - ``ffdock._paths``: the docking paths' blocks; ``ffdock._attitude``: the attitude law's.
 
 Built once per source: the built modules are kept in the checkout, under
@@ -45,7 +47,7 @@ PACKAGE = Path("src", "ffdock")
 #: The compiled modules, in the order they cimport one another.
 EXTENSIONS = (
     "_rotation", "_grasp", "_limits", "_arm", "_impedance", "_transpose", "_system", "_object3",
-    "_kernel", "_forces", "_paths",
+    "_contact3", "_kernel", "_forces", "_paths",
     "_attitude",
 )  # fmt: skip
 #: What compiling them needs (Cython; setuptools' build_ext; SciPy's cython_lapack.pxd), asked
