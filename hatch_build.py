@@ -47,7 +47,7 @@ PACKAGE = Path("src", "ffdock")
 #: The compiled modules, in the order they cimport one another.
 EXTENSIONS = (
     "_rotation", "_grasp", "_limits", "_arm", "_impedance", "_transpose", "_system", "_object3",
-    "_contact3", "_kernel", "_forces", "_paths",
+    "_contact3", "_kernel", "_forces", "_paths", "_paths3",
     "_attitude",
 )  # fmt: skip
 #: What compiling them needs (Cython; setuptools' build_ext; SciPy's cython_lapack.pxd), asked
