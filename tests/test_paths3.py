@@ -231,8 +231,8 @@ def test_waypoints3_tips_and_normals_carried_rigidly(waypoints):
     round-off eps |p| / h = 1e-11: 1e-9 m/s), its acceleration against the second
     difference (h = 2e-4 s: truncation h^2 |p''''| / 12 below 5e-9, round-off
     4 eps |p| / h^2 = 1e-8: 3e-8 m/s^2); each normal is ``R R_a^T`` times its squeeze
-    direction, unit, and its rate its central difference (1e-9 /s); the tips keep their
-    distance (a rigid carry)."""
+    direction (to round-off) and its rate its central difference (1e-9 /s); the tips keep
+    their distance (a rigid carry)."""
     path, anchor, _, squeeze, _ = waypoints
     signals, at = _bind(path)
     x = np.r_[anchor]
