@@ -215,14 +215,11 @@ cdef class ControlLoop:
         return x[2] if self.planar else 0.0
 
     cdef const double* base_rotation(self, const double[::1] x) noexcept:
-        """A free-flying base's rotation (row-major 3 x 3) in the state ``x``, in ``Rb``; the
-        identity for another root (only an arm in space reads it)."""
-        cdef int r
-        if self.floating:
-            rv_matrix(&x[3], self.Rb)
-        else:
-            for r in range(9):
-                self.Rb[r] = 1.0 if r % 4 == 0 else 0.0
+        """A free-flying base's rotation (row-major 3 x 3) in the state ``x``, in ``Rb``; NULL
+        for another root (only an arm in space, ``d = 3``, which needs a free flyer, reads it)."""
+        if not self.floating:
+            return NULL
+        rv_matrix(&x[3], self.Rb)
         return self.Rb
 
     cdef void configuration_rate(self, const double[::1] x, double[::1] dx) noexcept:

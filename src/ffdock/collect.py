@@ -140,7 +140,7 @@ def collect(
     mom_robot, tip = samples["momentum"], samples["tip"]
     tip_ref, base, space = system.reference_position(t, X), qm[:, :3], {}
     if robot.floating:  # a run in space: its poses and momenta in three dimensions
-        tip, tip_ref, base, mom_obj, space = _in_space(system, q, qm, pose, tip_ref, mom_obj)
+        tip, tip_ref, base, mom_obj, space = _in_space(system, q, samples, pose, tip_ref, mom_obj)
         mom_robot = samples["momentum_3d"]
     energy, power = _books(system, X, dX, outputs, samples["kinetic"], twist, rates)
     phase = phase_labels(system.scenario.path, t, np.array(PHASES, dtype="<U5")[modes[:, 0]])
@@ -180,10 +180,10 @@ def collect(
     )
 
 
-def _in_space(system: DockingSystem, q, qm, pose, tip_ref, mom_obj):
+def _in_space(system: DockingSystem, q, samples, pose, tip_ref, mom_obj):
     """A free-flying robot's run in three dimensions: the tips in space (N, n_arms, 3), their
-    references in the plane z = 0, the base's pose in the plane (x, y and its heading,
-    unwrapped), the object's planar momentum as ``(p, L)`` (N, 6), and the poses as positions
+    references in the plane z = 0, the base's pose in the plane (its signal ``robot.base``: x, y
+    and its heading, unwrapped), the object's planar momentum as ``(p, L)`` (N, 6), and the poses as positions
     and quaternions (N, 7): ``base_pose`` (Pinocchio's) and ``obj_pose`` (the plane's object,
     turned about z)."""
     robot = system.robot
@@ -193,8 +193,8 @@ def _in_space(system: DockingSystem, q, qm, pose, tip_ref, mom_obj):
         pin.framesForwardKinematics(model, data, qi)
         for k, f in enumerate(robot.tip_frames):
             tip[i, k] = data.oMf[f].translation
-    heading = Rotation.from_quat(q[:, 3:7]).as_matrix()
-    base = np.column_stack([qm[:, :2], np.unwrap(np.arctan2(heading[:, 1, 0], heading[:, 0, 0]))])
+    base = system.signals.series(samples["signals"], "robot.base").copy()  # the robot's own
+    base[:, 2] = np.unwrap(base[:, 2])
     zeros = np.zeros(pose.shape[0])
     turn = Rotation.from_rotvec(np.column_stack([zeros, zeros, pose[:, 2]])).as_quat()
     momentum = np.column_stack([mom_obj[:, :2], zeros, zeros, zeros, mom_obj[:, 2]])
