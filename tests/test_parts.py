@@ -380,9 +380,10 @@ def test_reordering_a_blocks_ports_changes_no_number(monkeypatch):
 
     scenario = load_scenario("paper")
     plain = DockingSystem(scenario)
+    built = {type(b).__name__: b for b in plain.blocks}  # a block's ports may depend on its d
     for name, attribute in _REORDERED.items():
         base = getattr(system_module._system, name)
-        reversed_ports = tuple(reversed(getattr(base, attribute)))
+        reversed_ports = tuple(reversed(getattr(built[name], attribute)))
         monkeypatch.setattr(
             system_module._system, name, type(name, (base,), {attribute: reversed_ports})
         )

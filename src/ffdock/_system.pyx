@@ -168,17 +168,19 @@ cdef class RobotBlock(Block):
     are views of the signals ``tip.pos`` and ``tip.vel``."""
 
     def __init__(self, ControlLoop loop):
-        if loop.d != 2:
-            raise ValueError("RobotBlock: expected a planar loop (d = 2)")
+        if loop.d not in (2, 3):
+            raise ValueError(f"RobotBlock: expected a loop of 2 or 3 task directions, got {loop.d}")
         self.loop = loop
 
     @property
     def PORTS(self):
-        cdef int joints = self.loop.nv - self.loop.nb
+        """The tips' signals of the loop's task directions (2 in the plane, 3 in space) per
+        arm, the base's pose and twist in the x-y plane, the joints' positions and rates."""
+        cdef int joints = self.loop.nv - self.loop.nb, d = self.loop.d
         return (
-            ("publish", "sets", "tip.pos", 2, True),
-            ("publish", "sets", "tip.vel", 2, True),
-            ("account", "sets", "tip.acc", 2, True),
+            ("publish", "sets", "tip.pos", d, True),
+            ("publish", "sets", "tip.vel", d, True),
+            ("account", "sets", "tip.acc", d, True),
             ("publish", "sets", "robot.base", 3, False),
             ("publish", "sets", "robot.base_twist", 3, False),
             ("publish", "sets", "robot.q", joints, False),
@@ -234,16 +236,17 @@ cdef class RobotBlock(Block):
             sig[self.joints_at + j - nb], sig[self.rates_at + j - nb] = ev.x[j], ev.x[nv + j]
 
     cdef int publish(self, Evaluation ev) except -1:
-        cdef int k
+        cdef int k, r, d = self.loop.d
         cdef const double[:, :] tip_vel
         self._state(ev)
         if ev.task != GUARDS:
             return self.loop.kinematics(ev.x, <tuple?>ev.external)
         tip_vel = ev.external
-        if tip_vel.shape[0] != self.loop.n_arms or tip_vel.shape[1] < 2:
-            raise ValueError(f"DockingKernel.observe: tip_vel must be {self.loop.n_arms} x 2")
+        if tip_vel.shape[0] != self.loop.n_arms or tip_vel.shape[1] < d:
+            raise ValueError(f"DockingKernel.observe: tip_vel must be {self.loop.n_arms} x {d}")
         for k in range(self.loop.n_arms):
-            self.loop.vel[2 * k], self.loop.vel[2 * k + 1] = tip_vel[k, 0], tip_vel[k, 1]
+            for r in range(d):
+                self.loop.vel[d * k + r] = tip_vel[k, r]
         return self.loop.tip_positions()
 
     cdef int account(self, Evaluation ev) except -1:
@@ -396,28 +399,37 @@ cdef class LimitBlock(Block):
     ``gamma`` its controller reads, and its correction of the arm's reference along the
     grasp normal ``n``: ``v_ref += v_corr n``, ``a_ref += a_corr n + v_corr n_dot``."""
 
-    PORTS = (
-        ("evaluate", "reads", "sensor.force", 1, True),
-        ("evaluate", "reads", "sensor.rate", 1, True),
-        ("evaluate", "reads", "path.normal", 2, True),
-        ("evaluate", "reads", "path.normal_dot", 2, True),
-        ("evaluate", "adds", "path.v_ref", 2, True),
-        ("evaluate", "adds", "path.a_ref", 2, True),
-        ("evaluate", "sets", "limit.gamma", 1, True),
-        ("evaluate", "sets", "limit.a_corr", 1, True),
-        ("account", "reads", "sensor.true_rate", 1, True),
-        ("account", "sets", "limit.gamma_dot", 1, True),
-        ("account", "sets", "limit.v_corr_dot", 1, True),
-    )
     cdef readonly ForceLimitLaw law
+    cdef readonly int d
     cdef double[::1] scratch
     # the ports' offsets (_bound)
     cdef int force_at, rate_at, normal_at, normal_dot_at, v_ref_at, a_ref_at, gamma_at, a_corr_at
     cdef int true_rate_at, gamma_dot_at, v_corr_dot_at
 
-    def __init__(self, ForceLimitLaw law):
-        self.law = law
+    def __init__(self, ForceLimitLaw law, int d=2):
+        if d not in (2, 3):
+            raise ValueError(f"LimitBlock: expected d = 2 or 3 task directions, got {d}")
+        self.law, self.d = law, d
         self.scratch = np.zeros(max(law.n_state, 1))
+
+    @property
+    def PORTS(self):
+        """The sensed force, the grasp normal and its rate and the references it corrects
+        (``d`` entries per arm: 2 in the plane, 3 in space), its gain and corrections."""
+        cdef int d = self.d
+        return (
+            ("evaluate", "reads", "sensor.force", 1, True),
+            ("evaluate", "reads", "sensor.rate", 1, True),
+            ("evaluate", "reads", "path.normal", d, True),
+            ("evaluate", "reads", "path.normal_dot", d, True),
+            ("evaluate", "adds", "path.v_ref", d, True),
+            ("evaluate", "adds", "path.a_ref", d, True),
+            ("evaluate", "sets", "limit.gamma", 1, True),
+            ("evaluate", "sets", "limit.a_corr", 1, True),
+            ("account", "reads", "sensor.true_rate", 1, True),
+            ("account", "sets", "limit.gamma_dot", 1, True),
+            ("account", "sets", "limit.v_corr_dot", 1, True),
+        )
 
     def _bound(self, signals):
         self.force_at = self.offset("sensor.force")
@@ -441,7 +453,7 @@ cdef class LimitBlock(Block):
                        &ev.mode[self.mode], &lim, rate, &ev.guards[self.guard],
                        &ev.outputs[self.output])
         sig[self.gamma_at], sig[self.a_corr_at] = lim.gamma, lim.a_corr
-        for r in range(2):
+        for r in range(self.d):
             sig[self.v_ref_at + r] += lim.v_corr * sig[self.normal_at + r]
             sig[self.a_ref_at + r] += lim.a_corr * sig[self.normal_at + r]
             sig[self.a_ref_at + r] += lim.v_corr * sig[self.normal_dot_at + r]
@@ -462,19 +474,25 @@ cdef class ControllerBlock(Block):
     part has its own state block (the loop knows where) and its stored energies at its own
     outputs, ``outputs`` (one start per arm)."""
 
-    SHARED_PORTS = (
-        ("evaluate", "reads", "tip.pos", 2, True),
-        ("evaluate", "reads", "tip.vel", 2, True),
-        ("evaluate", "reads", "path.v_ref", 2, True),
-        ("evaluate", "reads", "path.a_ref", 2, True),
-        ("evaluate", "reads", "limit.gamma", 1, True),
-        ("evaluate", "reads", "contact.force", 2, True),
-        ("account", "reads", "limit.gamma_dot", 1, True),
-        ("account", "reads", "limit.v_corr_dot", 1, True),
-        ("account", "reads", "limit.a_corr", 1, True),
-        ("evaluate", "reads", "path.normal", 2, True),
-        ("evaluate", "reads", "path.normal_dot", 2, True),
-    )
+    @property
+    def SHARED_PORTS(self):
+        """What every arm's controller reads: the tips, their references and grasp normals,
+        the contacts' forces (the loop's ``d`` entries per arm: 2 in the plane, 3 in space),
+        the force-limit laws' gains and corrections."""
+        cdef int d = self.loop.d
+        return (
+            ("evaluate", "reads", "tip.pos", d, True),
+            ("evaluate", "reads", "tip.vel", d, True),
+            ("evaluate", "reads", "path.v_ref", d, True),
+            ("evaluate", "reads", "path.a_ref", d, True),
+            ("evaluate", "reads", "limit.gamma", 1, True),
+            ("evaluate", "reads", "contact.force", d, True),
+            ("account", "reads", "limit.gamma_dot", 1, True),
+            ("account", "reads", "limit.v_corr_dot", 1, True),
+            ("account", "reads", "limit.a_corr", 1, True),
+            ("evaluate", "reads", "path.normal", d, True),
+            ("evaluate", "reads", "path.normal_dot", d, True),
+        )
     cdef readonly ControlLoop loop
     cdef int[::1] stored_at
     # the ports' offsets (_bound)
