@@ -16,7 +16,8 @@ cancel out:
    (``DockingSystem.rhs`` on states near the start, each a new array, so no
    cache helps) against one ``aba`` call; ``rhs_space``, the same on the paper's robot
    on a free-flying root (``urdf/dual_arm_free_flyer_floating.urdf``) against ``aba`` on that
-   robot;
+   robot; ``rhs_3d``, the same for ``dock_3d`` (arms of three joints on a free flyer, the
+   object a rigid body in space) against ``aba`` on its robot;
 2. ``run``: one full ``paper`` docking run (``simulate`` only) against one
    ``aba`` call, its real-time factor (simulated seconds per wall second) and
    its number of right-hand-side evaluations; and, as ``summary_only_ratio_to_aba``,
@@ -152,8 +153,8 @@ def rhs_block(system: DockingSystem, t: float = 0.5):
 # --------------------------------------------------------------------------- 1. rhs
 
 
-def bench_rhs(repeats: int, block: int, urdf: str = "") -> dict:
-    system = DockingSystem(load_scenario("paper", {"robot.urdf": urdf} if urdf else None))
+def bench_rhs(repeats: int, block: int, urdf: str = "", scenario: str = "paper") -> dict:
+    system = DockingSystem(load_scenario(scenario, {"robot.urdf": urdf} if urdf else None))
     rhs, x = rhs_block(system)
     aba = AbaFloor(system, x)
     t_rhs, t_aba, ratio = paired(rhs, aba.block, n_a=block, n_b=10 * block, repeats=repeats)
@@ -593,6 +594,14 @@ def main(argv=None) -> dict:
     print(
         f"1b. rhs on a free-flying root: {_fmt(r['ratio_to_aba'])} x aba on that robot   [rhs "
         f"{r['rhs_us']['median']:.1f} us, aba {r['aba_us']['median']:.2f} us]",
+        flush=True,
+    )
+    r = results["rhs_3d"] = bench_rhs(
+        repeats=5 if q else 101, block=100 if q else 300, scenario="dock_3d"
+    )
+    print(
+        f"1c. rhs of dock_3d (arms in space): {_fmt(r['ratio_to_aba'])} x aba on its robot   "
+        f"[rhs {r['rhs_us']['median']:.1f} us, aba {r['aba_us']['median']:.2f} us]",
         flush=True,
     )
     r = results["run"] = bench_run(repeats=2 if q else 9, aba_block=2000 if q else 20000)

@@ -36,6 +36,7 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
     lines = (
         "1. rhs:",
         "1b. rhs on a free-flying root:",
+        "1c. rhs of dock_3d",
         "2. paper run:",
         "3. rhs for n links",
         "4. sweep of",
@@ -49,8 +50,8 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
         assert line in proc.stdout, proc.stdout
     results = json.loads(out.read_text())
     assert set(results) == {
-        "meta", "rhs", "rhs_space", "run", "scaling", "sweep", "end_to_end", "profile",
-        "stiff", "montecarlo", "first_run",
+        "meta", "rhs", "rhs_space", "rhs_3d", "run", "scaling", "sweep", "end_to_end",
+        "profile", "stiff", "montecarlo", "first_run",
     }  # fmt: skip
     first = results["first_run"]
     for key in ("first_s", "later_s", "first_extra_s", "ratio_first_to_later", "import_s"):
@@ -60,7 +61,7 @@ def test_quick_benchmark_runs_and_writes_every_figure(tmp_path):
     assert first["scipy_modules_first_imported"] == []
     assert results["meta"]["quick"] is True
 
-    for entry in ("rhs", "rhs_space"):
+    for entry in ("rhs", "rhs_space", "rhs_3d"):
         rhs = results[entry]
         for key in ("ratio_to_aba", "rhs_us", "aba_us"):
             assert _is_summary(rhs[key]), (entry, key, rhs[key])

@@ -258,7 +258,7 @@ def test_set_inside_a_table_merges_into_it_on_a_file_without_that_table(tmp_path
         # An unknown key: named, blamed on --set, with the keys that exist.
         (
             "object.mas=5",
-            "--set object.mas: unknown key; expected one of ['mass', 'inertia', 'twist0']",
+            "--set object.mas: unknown key; expected one of ['mass', 'inertia', 'moments', 'axes', 'twist0']",
         ),
         # A tip that does not exist: the robot's links are named, not the input repeated.
         (

@@ -62,6 +62,7 @@ PUBLIC = {
         )
     },
     "ffdock.body3": "api/grasp.html",
+    "ffdock.space_system": "api/system.html",
     "ffdock.path_laws": "api/paths.html",
     "ffdock.path_end": "api/paths.html",
     "ffdock.capture": "api/capture.html",
@@ -1172,7 +1173,29 @@ def _space_quotes():
     ]  # fmt: skip
 
 
-QUOTES["space"] = _space_quotes
+def _dock_3d_quotes():
+    """docs/theory/space.rst's docking in space: ``ffdock dock dock_3d``'s summary."""
+
+    def exp1(x):
+        return f"{x:.1e}".replace("e-0", "e-")
+
+    r = _run("dock_3d")
+    summary = r.summary()
+    F = r.force[r.t >= r.scenario.trajectory.t0]
+    drift = summary["momentum_drift"]
+    end = summary["path_end_error"]
+    return [
+        ("both arms stay between {} and {} N while docking", (f"{F.min():.1f}", f"{F.max():.1f}")),
+        ("drifts by {} of what the object carried (bound 1e-8)",
+         (exp1(max(drift["linear_rel"], drift["angular_rel"])),)),
+        ("the books close to {} (bound 1e-8)", (exp1(max(summary["energy_residual"].values())),)),
+        ("the box ends {} mm and {} degrees from the last waypoint",
+         (f"{end['position_m'] * 1e3:.2f}", f"{end['angle_deg']:.2f}")),
+        ("The run takes {} right-hand sides", (r.nfev,)),
+    ]  # fmt: skip
+
+
+QUOTES["space"] = lambda: _space_quotes() + _dock_3d_quotes()
 
 
 @pytest.mark.parametrize("name", sorted(QUOTES))

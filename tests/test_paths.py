@@ -75,7 +75,8 @@ def test_the_path_laws_by_name_are_the_papers_the_waypoints_and_the_intercept():
         "waypoints": WaypointsParams,
         "intercept": InterceptParams,
     }
-    assert [f.name for f in dataclasses.fields(PaperPathParams)] == []  # [trajectory]'s
+    # its speeds and times are [trajectory]'s; its own, the half circle's plane (x-y default)
+    assert [f.name for f in dataclasses.fields(PaperPathParams)] == ["u", "v"]
     assert type(Scenario().path) is PaperPathParams  # the default: every old file keeps working
     assert load_scenario("paper").path == PaperPathParams()
 

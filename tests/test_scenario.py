@@ -128,7 +128,11 @@ def test_relative_urdf_is_resolved_against_the_scenario_file(tmp_path):
 BAD_FILES = [
     # (TOML text, key named in the message, words of what is accepted)
     ("[objekt]\nmass = 1\n", "objekt", "expected one of"),
-    ("[object]\nmas = 1\n", "object.mas", "expected one of ['mass', 'inertia', 'twist0']"),
+    (
+        "[object]\nmas = 1\n",
+        "object.mas",
+        "expected one of ['mass', 'inertia', 'moments', 'axes', 'twist0']",
+    ),
     ('[object]\nmass = "heavy"\n', "object.mass", "expected a number"),
     ("[object]\nmass = true\n", "object.mass", "expected a number"),
     ("[object]\nmass = -1.0\n", "object.mass", "expected a finite number > 0"),
@@ -147,11 +151,15 @@ BAD_FILES = [
     (
         "[path]\nposes = [[0, 0, 0]]\n",
         "path.poses",
-        "unknown key for law 'paper'; expected one of ['law']",
+        "unknown key for law 'paper'; expected one of ['law', 'u', 'v']",
     ),
     ('[path]\nlaw = "waypoints"\n', "path.poses", "expected at least one pose"),
-    ('[path]\nlaw = "waypoints"\nposes = [[0, 0]]\ntimes = [3]\n', "path.poses[0]", "3 numbers"),
-    ('[path]\nlaw = "waypoints"\nposes = [0, 0, 0]\ntimes = [3]\n', "path.poses[0]", "3 numbers"),
+    ('[path]\nlaw = "waypoints"\nposes = [[0, 0]]\ntimes = [3]\n', "path.poses[0]", "three finite"),
+    (
+        '[path]\nlaw = "waypoints"\nposes = [0, 0, 0]\ntimes = [3]\n',
+        "path.poses[0]",
+        "a list of numbers",
+    ),
     ('[path]\nlaw = "waypoints"\nposes = 5\ntimes = [3]\n', "path.poses", "lists of numbers"),
     (
         '[path]\nlaw = "waypoints"\nposes = [[0, 0, 0]]\ntimes = [3, 4]\n',
@@ -195,7 +203,7 @@ def test_malformed_toml_and_missing_file(tmp_path):
     assert (
         "expected a TOML scenario file or one of "
         "['paper', 'stiff_gripper', 'stiff_grasp', 'waypoints', 'three_arm', 'reaction_wheel', "
-        "'reaction_wheel_small', 'capture']" in str(info.value)
+        "'reaction_wheel_small', 'capture', 'dock_3d']" in str(info.value)
     )
     with pytest.raises(ffdock.ScenarioError, match="^papr: no such file"):
         load_scenario("papr")  # a misspelt built-in name
@@ -283,7 +291,7 @@ def test_parse_override_refuses_text_without_key_value(text, match):
         # An override's error is the override's, not the file's: it names --set and its key.
         (
             "object.mas=1",
-            r'^overrides\["object\.mas"\]: unknown key; expected one of \[\'mass\', \'inertia\', \'twist0\'\]$',
+            r'^overrides\["object\.mas"\]: unknown key; expected one of \[\'mass\', \'inertia\', \'moments\', \'axes\', \'twist0\'\]$',
         ),
         (
             "object.mass=-1",
@@ -447,8 +455,10 @@ def test_a_path_law_is_chosen_by_name_with_its_parameters_beside_it():
         "times": [2.5],
     }
     assert scenario_from_dict(scenario_to_dict(s)) == s
-    # The paper's path has no parameters of its own, and [path] no other key.
-    assert scenario_to_dict(load_scenario("paper"))["path"] == {"law": "paper"}
+    # The paper's path has one parameter of its own, its plane, and [path] no other key.
+    assert scenario_to_dict(load_scenario("paper"))["path"] == {
+        "law": "paper", "u": [1.0, 0.0, 0.0], "v": [0.0, 1.0, 0.0],
+    }  # fmt: skip
     with pytest.raises(
         ffdock.ScenarioError, match=r'^overrides\["path\.poses"\]: unknown key for law '
     ):

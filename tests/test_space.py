@@ -176,14 +176,3 @@ def test_the_shipped_floating_urdf_is_the_papers_robot():
         return text[text.index("<robot ") :]
 
     assert body(space) == body(plane).replace('type="planar"', 'type="floating"')
-
-
-def test_arms_in_space_are_refused_by_the_planar_object_with_one_line():
-    # The free flyer with arms of three joints: its controller acts in three translations
-    # (tests/test_impedance_space.py), but the object is planar, and forces at tips out of
-    # its plane would break the momentum balance: refused before the run.
-    joints = {f"{a}_{j}": v for a in ("right", "left")
-              for j, v in (("shoulder_yaw", 44.9), ("shoulder_pitch", 15.0), ("elbow", -35.2))}  # fmt: skip
-    over = {"robot.urdf": str(URDF / "dual_arm_free_flyer_3d.urdf"), "initial.joints_deg": joints}
-    with pytest.raises(InputError, match=r"robot\.urdf.*out of the base's plane"):
-        DockingSystem(load_scenario("paper", over))

@@ -14,10 +14,11 @@ import numpy as np
 import pytest
 
 from ffdock import dynamics as dy
+from ffdock.checks import note_grasp
 from ffdock.errors import SimulationError
 from ffdock.grasp import SQUEEZE_BAND, squeeze_set_points
 from ffdock.scenario import RobotSpec, load_scenario
-from ffdock.simulate import _note_grasp, simulate
+from ffdock.simulate import simulate
 from ffdock.system import DockingSystem
 
 
@@ -98,7 +99,7 @@ def test_the_fixture_names_the_bottom_arm_and_the_friction_equal_set_points_need
     b = -np.r_[normals.T @ np.full(3, 40.0), 0.0]
     tangential = np.linalg.solve(A, -b)
     assert sq.mu_equal == pytest.approx(np.abs(tangential).max() / 40.0, rel=1e-9)
-    _note_grasp(s)
+    note_grasp(s)
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "B (" in err and f"mu >= {sq.mu_equal:.2f}" in err
 

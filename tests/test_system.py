@@ -1006,11 +1006,11 @@ def test_total_momentum_is_conserved_with_a_moving_object_in_units_of_the_tolera
 @pytest.mark.parametrize(
     "value, expected",
     [
-        ([0.1, 0.2], "expected a list of 3 numbers"),
+        ([0.1, 0.2], "got 2 entries; expected [vx, vy, omega]"),
         ([0.1, "x", 0.0], 'overrides["object.twist0"][1]'),
     ],
 )
-def test_a_twist0_that_is_not_three_numbers_is_a_one_line_error(value, expected):
+def test_a_twist0_that_is_not_three_or_six_numbers_is_a_one_line_error(value, expected):
     with pytest.raises(ffdock.FfdockError, match=re.escape(expected)) as info:
         load_scenario("paper", {"object.twist0": value})
     assert "\n" not in str(info.value)

@@ -128,6 +128,12 @@ cdef class Face3:
         return tuple(self.c_b[i] for i in range(3))
 
     @property
+    def offset(self):
+        """The face's distance from the object's centre along its normal, ``c_b . n_b``, m
+        (the planar :class:`ffdock._grasp.Face`'s ``offset``)."""
+        return self.c_b[0] * self.n_b[0] + self.c_b[1] * self.n_b[1] + self.c_b[2] * self.n_b[2]
+
+    @property
     def tangents(self):
         """``(t1_b, t2_b)``, the face's tangent basis in the object's frame."""
         return (tuple(self.t1_b[i] for i in range(3)), tuple(self.t2_b[i] for i in range(3)))

@@ -19,6 +19,7 @@ BUILTIN = (
     "reaction_wheel",
     "reaction_wheel_small",
     "capture",
+    "dock_3d",
 )
 
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+from .grasp import Face
+
 __all__: list[str] = []  # re-exported by ffdock.result, documented there
 
 
@@ -47,3 +49,21 @@ class Note(NamedTuple):
     """Simulated time, s, of the first instant (0 for a note before the run)."""
     message: str
     """The note, one line."""
+
+
+def face_from_entries(*entries: float):
+    """A face from its entries in ``trajectory.npz``: a planar face's normal, offset and
+    anchor (4), or a face in space's normal, centre and first tangent (9)."""
+    if len(entries) == 9:
+        from ._ext import load
+
+        return load("_contact3").Face3(entries[:3], entries[3:6], entries[6:])
+    nx, ny, offset, anchor = entries
+    return Face((nx, ny), offset, anchor)
+
+
+def face_entries(face) -> list[float]:
+    """:func:`face_from_entries`'s entries of ``face``."""
+    if hasattr(face, "tangents"):  # a face in space
+        return [*face.normal, *face.centre, *face.tangents[0]]
+    return [*face.normal, face.offset, face.anchor]

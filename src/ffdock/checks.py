@@ -45,6 +45,7 @@ __all__ = [
     "check_reach",
     "held_references",
     "link_segments",
+    "note_grasp",
     "print_notes",
     "reach_shortfall",
     "run_warnings",
@@ -86,7 +87,7 @@ def virtual_reach(robot: Robot, q: np.ndarray) -> tuple[np.ndarray, float, np.nd
     M : float
         The robot's mass, kg.
     com : numpy.ndarray
-        (2,), the robot's centre of mass at ``q``, m.
+        (task_dim,), the robot's centre of mass at ``q``, m (its x and y in the plane).
     """
     model, data = robot.model, robot.model.createData()
     pin.forwardKinematics(model, data, q)
@@ -108,8 +109,8 @@ def virtual_reach(robot: Robot, q: np.ndarray) -> tuple[np.ndarray, float, np.nd
         while j > 0:
             w[j] += nxt - origin[j]
             nxt, j = origin[j], model.parents[j]
-        reach.append(np.linalg.norm(w[1:, :2], axis=1).sum())
-    return np.array(reach), M, np.array(data.com[0][:2])
+        reach.append(np.linalg.norm(w[1:, : robot.task_dim], axis=1).sum())
+    return np.array(reach), M, np.array(data.com[0][: robot.task_dim])
 
 
 def held_references(system: DockingSystem, t: np.ndarray) -> np.ndarray:
@@ -127,6 +128,8 @@ def held_references(system: DockingSystem, t: np.ndarray) -> np.ndarray:
     two references, from ``t0``).
     """
     sc, tr = system.scenario, system.scenario.trajectory
+    if system.space:
+        return _held_in_space(system, t)
     obj = system.part("object").states
     x0 = system.initial_state()
     pose0, twist0 = x0[obj.start : obj.start + 3], x0[obj.start + 3 : obj.start + 6]
@@ -151,12 +154,50 @@ def held_references(system: DockingSystem, t: np.ndarray) -> np.ndarray:
     n = system.squeeze  # (n_arms, 2), each arm's squeeze direction at t0
     normal = np.stack([c[:, None] * n[:, 0] - s[:, None] * n[:, 1],
                        s[:, None] * n[:, 0] + c[:, None] * n[:, 1]], axis=-1)  # fmt: skip
+    return ref - normal * _drawn_back(system, t)[:, :, None]
+
+
+def _drawn_back(system: DockingSystem, t: np.ndarray) -> np.ndarray:
+    """How far (N, n_arms), m, each squeeze's reference runs past where it holds its
+    set-point (:func:`held_references`)."""
+    sc, tr = system.scenario, system.scenario.trajectory
     held = np.array([static_compression(sc.contact, float(F)) for F in system.grasp.set_points])
     held = held + np.asarray(system.gaps)  # a gap closes before the face is pressed
     speed = getattr(sc.path, "v_close", tr.A)
     squeeze_end = getattr(sc.path, "t_squeeze", tr.t0)
-    back = np.maximum(speed * np.minimum(t, squeeze_end)[:, None] - held, 0.0)
-    return ref - normal * back[:, :, None]
+    return np.maximum(speed * np.minimum(t, squeeze_end)[:, None] - held, 0.0)
+
+
+def _object_start(system: DockingSystem) -> tuple[np.ndarray, np.ndarray]:
+    """The object's centre (m) and its velocity (m/s) at ``t = 0``: (2,) each in the plane,
+    (3,) in space."""
+    obj, x0 = system.part("object").states.start, system.initial_state()
+    if system.space:
+        return x0[obj : obj + 3], x0[obj + 6 : obj + 9]
+    return x0[obj : obj + 2], x0[obj + 3 : obj + 5]
+
+
+def _held_in_space(system: DockingSystem, t: np.ndarray) -> np.ndarray:
+    """:func:`held_references` in space (N, n_arms, 3): the waypoints' anchor the object's
+    pose at ``t0`` in free flight (its centre moved by its velocity, its orientation turned
+    by its angular velocity), each grasp normal turned with the path's reference pose."""
+    tr, obj = system.scenario.trajectory, system.part("object").states.start
+    x0, X = system.initial_state(), np.zeros((t.size, system.size))
+    path = system.part("path").states
+    normal = np.broadcast_to(system.squeeze, (t.size, *system.squeeze.shape)).copy()
+    if path.stop > path.start:
+        R0 = pin.exp3(x0[obj + 3 : obj + 6])
+        anchor = np.r_[
+            x0[obj : obj + 3] + tr.t0 * x0[obj + 6 : obj + 9],
+            pin.log3(pin.exp3(tr.t0 * x0[obj + 9 : obj + 12]) @ R0),
+        ]
+        X[:, path] = anchor
+        after = t >= tr.t0
+        R = system.path.motion(t[after], anchor)[1]
+        turn = R @ pin.exp3(anchor[3:]).T
+        normal[after] = np.einsum("nij,kj->nki", turn, system.squeeze)
+    ref = system.reference_position(t, X)
+    return ref - normal * _drawn_back(system, t)[:, :, None]
 
 
 def reach_shortfall(system: DockingSystem, t: np.ndarray) -> np.ndarray:
@@ -172,13 +213,11 @@ def reach_shortfall(system: DockingSystem, t: np.ndarray) -> np.ndarray:
     """
     sc = system.scenario
     reach, M, com0 = virtual_reach(system.robot, system.q0)
-    obj = system.part("object").states
-    x0 = system.initial_state()
-    pose0, twist0 = x0[obj.start : obj.start + 3], x0[obj.start + 3 : obj.start + 6]
+    centre0, velocity0 = _object_start(system)
     ref = held_references(system, t)
     m = sc.object.mass
     centre = ref.mean(axis=1)
-    com = com0 + (m * (pose0[:2] + twist0[:2] * t[:, None] - centre)) / M
+    com = com0 + (m * (centre0 + velocity0 * t[:, None] - centre)) / M
     return np.linalg.norm(ref - com[:, None, :], axis=2) - reach
 
 
@@ -363,7 +402,8 @@ def run_warnings(
     """What the recorded run shows of conditions the model does not describe, the first
     instant of each per arm (or pair of arms): a compression deeper than the face's
     distance from the object's centre (``soft_gripper``), two arms' links crossing
-    (``links_cross``). ``joints``: the joints' origins at the samples, if the run's pass
+    (``links_cross``, in the plane: arms in space pass above and below each other, which
+    this check does not tell from a crossing). ``joints``: the joints' origins at the samples, if the run's pass
     recorded them (:func:`link_segments`)."""
     out, t, tips, labels = [], result.t, system.robot.tips, system.labels
     for k, face in enumerate(system.faces):
@@ -380,7 +420,7 @@ def run_warnings(
                     f"{result.compression[:, k].max():.3f} m at most): the gripper is too soft",
                 )  # fmt: skip
             )
-    if not t.size:
+    if not t.size or system.space:  # links crossing in the plane: arms in space pass apart
         return out
     links = link_segments(system.robot, result.q, result.tip[..., :2], joints)
     n = len(links)
@@ -409,3 +449,18 @@ def print_notes(notes) -> None:
     """Each note as one ``ffdock: note: ...`` line on stderr."""
     for note in notes:
         print(f"ffdock: note: {note.message}", file=sys.stderr)
+
+
+def note_grasp(system: DockingSystem) -> None:
+    """One line on stderr before the run where no squeeze holds every arm in the band, and
+    in space where the path turns the object about its grip axis, about which two point
+    contacts exert no torque (:meth:`ffdock._paths3.WaypointPath3.grip_axis_warning`, from
+    the object's pose at ``t = 0``)."""
+    if not system.grasp.holds:
+        note = system.grasp.note(system.labels, system.scenario.force_limit.F_lim)
+        print(f"ffdock: note: {note}", file=sys.stderr)
+    warn = getattr(system.path, "grip_axis_warning", None) if system.space else None
+    if warn is not None:
+        message = warn(system.obj0)
+        if message:
+            print(f"ffdock: warning: {message}", file=sys.stderr)

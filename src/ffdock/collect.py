@@ -14,6 +14,7 @@ import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
 from . import dynamics as dy
+from .body3 import object3_kinetic_energy, object3_momentum
 from .capture import phase_labels
 from .columns import BOOK_TOTALS, DOMAINS, SUMMARY_POWERS, book_series, part_books, power_series
 from .grasp import object_kinetic_energy, object_momentum
@@ -46,17 +47,15 @@ def rate_states(system: DockingSystem, summary_only: bool = False) -> np.ndarray
     )
 
 
-def _books(system: DockingSystem, X, dX, outputs, kinetic, twist, rates=None):
+def _books(system: DockingSystem, X, dX, outputs, kinetic, T_object, rates=None):
     """The energy and power series (module docstring) from the samples: every book each part
     declares (:class:`ffdock.books.Book`), its power, and each domain's totals and residual.
+    ``kinetic`` and ``T_object`` are the robot's and the object's kinetic energies (N,), J.
     ``rates``: the states whose rates ``dX`` holds (``None``: all); the powers of the others'
     books are left out."""
     rates = None if rates is None else set(rates.tolist())
     tips, energy, power = system.robot.tips, {}, {}
-    energy["T_robot"], energy["T_object"] = (
-        kinetic,
-        object_kinetic_energy(system.scenario.object, twist),
-    )
+    energy["T_robot"], energy["T_object"] = kinetic, T_object
     sums = {d: {kind: [] for kind in BOOK_TOTALS} for d in DOMAINS}
     sums["physical"]["stored"] += [energy["T_robot"], energy["T_object"]]
     per_book: dict[str, list[np.ndarray]] = {}
@@ -135,14 +134,24 @@ def collect(
     obj = system.part("object").states
     qm = X[:, robot_states : robot_states + robot.nv]
     q = dy.configuration(robot, qm)
-    pose, twist = X[:, obj.start : obj.start + 3], X[:, obj.start + 3 : obj.start + 6]
-    mom_obj = object_momentum(sc.object, pose, twist)
     mom_robot, tip = samples["momentum"], samples["tip"]
     tip_ref, base, space = system.reference_position(t, X), qm[:, :3], {}
-    if robot.floating:  # a run in space: its poses and momenta in three dimensions
+    if system.space:  # the arms and the object in space
+        pose, T_object, mom_obj, space = _object_in_space(system, X[:, obj])
+        base = _heading(system, samples)
+        space["base_pose"] = q[:, :7]
+        mom_robot = samples["momentum_3d"]
+        series["contact.tangential"] = _frozen(
+            np.hypot(series["contact.tangential_1"], series["contact.tangential_2"])
+        )
+    else:
+        pose, twist = X[:, obj.start : obj.start + 3], X[:, obj.start + 3 : obj.start + 6]
+        mom_obj = object_momentum(sc.object, pose, twist)
+        T_object = object_kinetic_energy(sc.object, twist)
+    if robot.floating and not system.space:  # planar arms on a free flyer: a run in space
         tip, tip_ref, base, mom_obj, space = _in_space(system, q, samples, pose, tip_ref, mom_obj)
         mom_robot = samples["momentum_3d"]
-    energy, power = _books(system, X, dX, outputs, samples["kinetic"], twist, rates)
+    energy, power = _books(system, X, dX, outputs, samples["kinetic"], T_object, rates)
     phase = phase_labels(system.scenario.path, t, np.array(PHASES, dtype="<U5")[modes[:, 0]])
     return Result(
         scenario=sc,
@@ -193,8 +202,7 @@ def _in_space(system: DockingSystem, q, samples, pose, tip_ref, mom_obj):
         pin.framesForwardKinematics(model, data, qi)
         for k, f in enumerate(robot.tip_frames):
             tip[i, k] = data.oMf[f].translation
-    base = system.signals.series(samples["signals"], "robot.base").copy()  # the robot's own
-    base[:, 2] = np.unwrap(base[:, 2])
+    base = _heading(system, samples)
     zeros = np.zeros(pose.shape[0])
     turn = Rotation.from_rotvec(np.column_stack([zeros, zeros, pose[:, 2]])).as_quat()
     momentum = np.column_stack([mom_obj[:, :2], zeros, zeros, zeros, mom_obj[:, 2]])
@@ -204,3 +212,26 @@ def _in_space(system: DockingSystem, q, samples, pose, tip_ref, mom_obj):
     }
     tip_ref = np.concatenate([tip_ref, np.zeros((*tip_ref.shape[:2], 1))], axis=2)
     return tip, tip_ref, base, momentum, space
+
+
+def _heading(system: DockingSystem, samples) -> np.ndarray:
+    """The base's pose in the plane (N, 3): its signal ``robot.base`` (x, y and its heading,
+    the robot's own), the heading unwrapped."""
+    base = system.signals.series(samples["signals"], "robot.base").copy()
+    base[:, 2] = np.unwrap(base[:, 2])
+    return base
+
+
+def _object_in_space(system: DockingSystem, states: np.ndarray):
+    """The object's series in space from its states (N, 12): its pose in the plane (N, 3),
+    the centre's x and y and its heading (the angle of its x-axis about z, unwrapped), its
+    kinetic energy (N,) and momentum ``(p, L)`` (N, 6) (Pinocchio's, :mod:`ffdock.body3`),
+    and its pose as position and quaternion ``obj_pose`` (N, 7; scipy's and Pinocchio's
+    order, ``x, y, z, w``)."""
+    body = system.body.kernel()
+    R = Rotation.from_rotvec(states[:, 3:6])
+    x_axis = R.apply([1.0, 0.0, 0.0])
+    heading = np.unwrap(np.arctan2(x_axis[:, 1], x_axis[:, 0]))
+    pose = np.column_stack([states[:, :2], heading])
+    space = {"obj_pose": np.column_stack([states[:, :3], R.as_quat()])}
+    return pose, object3_kinetic_energy(body, states), object3_momentum(body, states), space

@@ -64,6 +64,7 @@ __all__ = [
     "paper_from_q",
     "q_from_paper",
     "recentre",
+    "recentre_rotation",
     "tip_jacobian",
     "tip_jacobian_time_derivative",
     "tip_position",
@@ -354,10 +355,17 @@ def recentre(robot: Robot, qm: np.ndarray) -> bool:
     """
     if not robot.floating:
         return False
-    a = float(np.linalg.norm(qm[3:6]))
+    return recentre_rotation(qm[3:6])
+
+
+def recentre_rotation(theta: np.ndarray) -> bool:
+    """Re-centre the rotation vector ``theta`` (3,) in place to length at most pi (the same
+    rotation, the nearest whole number of turns taken off, as :func:`recentre` does a
+    free-flying root's; a rigid object's in space too); whether it did."""
+    a = float(np.linalg.norm(theta))
     if a <= np.pi:
         return False
-    qm[3:6] *= 1.0 - 2.0 * np.pi * round(a / (2.0 * np.pi)) / a
+    theta *= 1.0 - 2.0 * np.pi * round(a / (2.0 * np.pi)) / a
     return True
 
 

@@ -36,7 +36,14 @@ import numpy as np
 
 from ._ext import load
 from .books import Book
-from .errors import NONNEGATIVE, POSITIVE, InputError, check_fields
+from .errors import (
+    NONNEGATIVE,
+    POSITIVE,
+    InputError,
+    check_fields,
+    check_finite_array,
+    check_number,
+)
 from .hybrid import Switch, Watch
 from .plugins import Registry
 
@@ -91,18 +98,65 @@ class ObjectParams:
 
     mass: float = 10.0
     """Floating body mass M_b, kg (Table II, "Floating body mass")."""
-    inertia: float = 1.0
-    """Floating body inertia I_b about its centre of mass, kg m^2 (Table II, "Floating body inertia")."""
-    twist0: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    inertia: float | tuple[tuple[float, ...], ...] = 1.0
+    """Floating body inertia I_b about its centre of mass, kg m^2 (Table II, "Floating body
+    inertia"). In a run in space also a 3 x 3 tensor in the body's frame (its x-axis the grip
+    axis, :mod:`ffdock.space_system`); one number there is I_zz of a thin plate
+    (I_xx = I_yy = I_zz / 2, :mod:`ffdock.body3`)."""
+    moments: tuple[float, ...] = ()
+    """In a run in space, in place of ``inertia``: the principal moments I_1, I_2, I_3,
+    kg m^2 (:class:`ffdock.body3.Object3Params`); empty: ``inertia``."""
+    axes: tuple[tuple[float, ...], ...] = ()
+    """With ``moments``: the principal axes as the columns of a 3 x 3 matrix in the body's
+    frame, dimensionless; empty: the body's own axes."""
+    twist0: tuple[float, ...] = (0.0, 0.0, 0.0)
     """The body's motion when the grasp begins, ``[vx, vy, omega]``: its centre's velocity, m/s
-    (world), and its angular velocity, rad/s (the paper's object starts at rest). Its faces
+    (world), and its angular velocity, rad/s (the paper's object starts at rest); in a run in
+    space also six entries ``[vx, vy, vz, wx, wy, wz]`` (m/s, rad/s, world). Its faces
     still touch the tips at t = 0, unless ``[contact] gap0`` sets them apart."""
 
     def __post_init__(self):
-        check_fields(self, {"mass": POSITIVE, "inertia": POSITIVE})
+        check_number("ObjectParams.mass", self.mass, **POSITIVE)
+        if len(self.twist0) not in (3, 6):
+            raise InputError(
+                "ObjectParams.twist0",
+                f"got {len(self.twist0)} entries",
+                "expected [vx, vy, omega] (m/s, rad/s), or in space [vx, vy, vz, wx, wy, wz]",
+            )
+        check_finite_array("ObjectParams.twist0", self.twist0, (len(self.twist0),))
+        if self.planar:
+            check_number("ObjectParams.inertia", self.inertia, **POSITIVE)
+        else:  # checked as a body in space: symmetric, positive definite, A + B >= C
+            self.in_space()
+
+    def in_space(self):
+        """It as a rigid body in space (:class:`ffdock.body3.Object3Params`): its tensor, or
+        its principal moments and axes, or one number, I_zz of a thin plate."""
+        from .body3 import Object3Params
+
+        if self.moments:
+            return Object3Params(mass=self.mass, moments=self.moments, axes=self.axes or None)
+        return Object3Params(mass=self.mass, inertia=self.inertia)
+
+    @property
+    def planar(self) -> bool:
+        """Whether it is a body of the plane: one number of inertia, no principal moments."""
+        return not self.moments and not self.axes and not isinstance(self.inertia, tuple)
 
     def kernel(self) -> _grasp.RigidBody:
         """The compiled body that the simulator's right-hand side runs."""
+        if not self.planar:
+            raise InputError(
+                "object.inertia",
+                "is a tensor (or principal moments) in a run in the plane",
+                "expected one number, I_b about the plane's normal (kg m^2)",
+            )
+        if len(self.twist0) != 3:
+            raise InputError(
+                "object.twist0",
+                "has 6 entries in a run in the plane",
+                "expected [vx, vy, omega] (m/s, m/s, rad/s)",
+            )
         return _grasp.RigidBody(mass=self.mass, inertia=self.inertia)
 
 

@@ -94,6 +94,16 @@ class PathParams:
         squeezing along ``squeeze`` (n_arms, 2), in the manoeuvre's ``trajectory``."""
         raise NotImplementedError(f"{type(self).__name__}: a path law builds its compiled path")
 
+    def kernel3(self, squeeze, tip0, trajectory: Trajectory):
+        """The compiled path in space (:mod:`ffdock._paths3`) for tips at ``tip0``
+        (n_arms, 3), m, squeezing along ``squeeze`` (n_arms, 3): a one-line error for a law
+        that has none."""
+        raise InputError(
+            "path.law",
+            f"{self.law!r} has no path in space yet",
+            "expected 'paper' or 'waypoints' on a robot whose arms move in space",
+        )
+
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class PaperPathParams(PathParams):
@@ -105,9 +115,40 @@ class PaperPathParams(PathParams):
 
     law: ClassVar[str] = "paper"
 
+    u: tuple[float, ...] = (1.0, 0.0, 0.0)
+    """In a run in space, the half circle's plane (with ``v``): its first unit vector, world,
+    dimensionless; the x-y plane by default (the plane's path)."""
+    v: tuple[float, ...] = (0.0, 1.0, 0.0)
+    """The plane's second unit vector, orthogonal to ``u``: the half circle ends
+    ``2 R / omega`` along it."""
+
+    def __post_init__(self):
+        for name in ("u", "v"):
+            vec = check_finite_array(f"path.{name}", getattr(self, name), (3,))
+            if abs(float(vec @ vec) - 1.0) > 1e-12:
+                raise InputError(f"path.{name}", f"got {show(list(vec))}", "expected a unit vector")
+        if abs(float(np.dot(self.u, self.v))) > 1e-12:
+            raise InputError(
+                "path.v", f"got {show(list(self.v))}", "expected a vector orthogonal to u"
+            )
+
     def kernel(self, squeeze, tip0, trajectory: Trajectory):
+        if tuple(self.u) != (1.0, 0.0, 0.0) or tuple(self.v) != (0.0, 1.0, 0.0):
+            raise InputError(
+                "path.u",
+                f"poses the half circle in the plane of {list(self.u)} and {list(self.v)} "
+                "in a run in the plane",
+                "expected the x-y plane (u = [1, 0, 0], v = [0, 1, 0]) on a robot whose arms "
+                "move in the base's plane",
+            )
         tr = trajectory
         return _compiled().PaperPath(squeeze, tip0, A=tr.A, R=tr.R, t0=tr.t0, t_end=tr.t_end)
+
+    def kernel3(self, squeeze, tip0, trajectory: Trajectory):
+        tr = trajectory
+        return _compiled("_paths3").PaperPath3(
+            squeeze, tip0, A=tr.A, R=tr.R, t0=tr.t0, t_end=tr.t_end, u=self.u, v=self.v
+        )
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -131,10 +172,12 @@ class WaypointsParams(PathParams):
         ("anchor_phi", "object", "phi"),
     )
 
-    poses: tuple[tuple[float, float, float], ...] = ()
+    poses: tuple[tuple[float, ...], ...] = ()
     """Poses ``[x, y, phi_deg]`` of the object, m, m, degrees (world frame): its centre and
     orientation at each time; at least one, phi_deg in [-360, 360]. The angles are taken as
-    numbers, not the shortest way round: 350 after -10 is a full turn."""
+    numbers, not the shortest way round: 350 after -10 is a full turn. In a run in space
+    also ``[x, y, z, rx, ry, rz]``: the centre, m, and the orientation as a rotation vector
+    in degrees (world; :mod:`ffdock._paths3`)."""
     times: tuple[float, ...] = ()
     """Times t_i at which the object is at each pose, s (> 0, strictly increasing, one per
     pose)."""
@@ -148,13 +191,20 @@ class WaypointsParams(PathParams):
                 "expected at least one pose [x, y, phi_deg] (m, m, degrees)",
             )
         checked = []
+        size = len(poses[0]) if isinstance(poses[0], list | tuple) else 0
         for i, pose in enumerate(poses):
-            if not isinstance(pose, list | tuple) or len(pose) != 3:
+            if not isinstance(pose, list | tuple) or len(pose) != size or size not in (3, 6):
                 raise InputError(
                     f"path.poses[{i}]",
                     f"got {show(pose)}",
-                    "expected [x, y, phi_deg]: three finite numbers (m, m, degrees)",
+                    "expected [x, y, phi_deg]: three finite numbers (m, m, degrees), or in "
+                    "space [x, y, z, rx, ry, rz] (m, and a rotation vector in degrees), every "
+                    "pose alike",
                 )
+            if size == 6:
+                checked.append(tuple(check_number(f"path.poses[{i}][{j}]", pose[j])
+                                     for j in range(6)))  # fmt: skip
+                continue
             x = check_number(f"path.poses[{i}][0]", pose[0])
             y = check_number(f"path.poses[{i}][1]", pose[1])
             phi = check_number(f"path.poses[{i}][2]", pose[2], low=-360.0, high=360.0)
@@ -180,17 +230,31 @@ class WaypointsParams(PathParams):
         object.__setattr__(self, "times", times)
 
     def kernel(self, squeeze, tip0, trajectory: Trajectory):
+        if len(self.poses[0]) == 6:
+            raise InputError(
+                "path.poses",
+                "are poses in space [x, y, z, rx, ry, rz] in a run in the plane",
+                "expected [x, y, phi_deg] on a robot whose arms move in the base's plane",
+            )
         tables = spline_tables(self, trajectory.t0)
         return _compiled().WaypointPath(
             squeeze, tip0, A=trajectory.A, t0=trajectory.t0, breaks=tables.breaks,
             shape=tables.shape, basis=tables.basis,
         )  # fmt: skip
 
+    def kernel3(self, squeeze, tip0, trajectory: Trajectory):
+        """The waypoints in SE(3) (:class:`ffdock._paths3.WaypointPath3`); a planar pose
+        ``[x, y, phi_deg]`` is the pose in the plane z = 0 turned by phi about z."""
+        poses = [p if len(p) == 6 else (p[0], p[1], 0.0, 0.0, 0.0, p[2]) for p in self.poses]
+        return _compiled("_paths3").WaypointPath3(
+            squeeze, tip0, A=trajectory.A, t0=trajectory.t0, poses=poses, times=self.times
+        )
 
-def _compiled():
+
+def _compiled(name: str = "_paths"):
     from ._ext import load
 
-    return load("_paths")
+    return load(name)
 
 
 def _sequence(where: str, value: object, what: str) -> tuple:

@@ -49,7 +49,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ._records import Event, Note
+from ._records import Event, Note, face_entries, face_from_entries
 from ._version import __version__
 from .books import Book
 from .columns import (
@@ -482,7 +482,7 @@ class Result:
             "tips": list(self.tips),
             "labels": list(self.labels),
             "urdf": self.urdf,
-            "faces": [[*f.normal, f.offset, f.anchor] for f in self.faces],
+            "faces": [face_entries(f) for f in self.faces],
             "F_lim": self.F_lim,
             "events": [list(e) for e in self.events],
             "status": self.status,
@@ -559,7 +559,7 @@ class Result:
             energy={name: _frozen(arrays[name]) for name in meta["energy"]},
             power={name: _frozen(arrays[name]) for name in meta["power"]},
             books=tuple((tip, Book(**book)) for tip, book in meta["books"]),
-            faces=tuple(_face(*f) for f in meta["faces"]),
+            faces=tuple(face_from_entries(*f) for f in meta["faces"]),
             F_lim=meta["F_lim"],
             events=tuple(Event(*e) for e in meta["events"]),
             status=meta["status"],
@@ -678,10 +678,6 @@ Result.__doc__ = Result.__doc__.replace("{series}", series_table().replace("\n",
 
 #: The layout of ``trajectory.npz``'s ``meta`` entry that :meth:`Result.load` reads.
 NPZ_FORMAT = 1
-
-
-def _face(nx: float, ny: float, offset: float, anchor: float) -> Face:
-    return Face((nx, ny), offset, anchor)
 
 
 def _same_array(a, b) -> bool:

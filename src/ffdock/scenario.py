@@ -149,6 +149,10 @@ def _expect_type(where: str, value: object, hint: object) -> object:
         if isinstance(value, list | tuple):
             return tuple(_as_float(f"{where}[{i}]", v) for i, v in enumerate(value))
         return _as_float(where, value)
+    if hint == float | tuple[tuple[float, ...], ...]:  # one number, or a matrix
+        if isinstance(value, list | tuple):
+            return _expect_type(where, value, tuple[tuple[float, ...], ...])
+        return _as_float(where, value)
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ScenarioError(

@@ -29,7 +29,6 @@ methods get the compiled Jacobian (:meth:`ffdock.system.DockingSystem.jacobian`)
 from __future__ import annotations
 
 import dataclasses
-import sys
 import time
 from bisect import bisect_left, bisect_right
 from contextlib import contextmanager
@@ -43,7 +42,14 @@ import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, Radau
 from scipy.optimize import brentq
 
-from .checks import SingularWatch, check_reach, print_notes, run_warnings, soft_gripper_before
+from .checks import (
+    SingularWatch,
+    check_reach,
+    note_grasp,
+    print_notes,
+    run_warnings,
+    soft_gripper_before,
+)
 from .collect import collect, rate_states
 from .errors import InputError, SimulationError, SimulationInterrupted
 from .hybrid import SWITCH_HYSTERESIS
@@ -513,13 +519,6 @@ def _settle(system, t, x, mode, switched_at, engaged, events) -> tuple[np.ndarra
         mode = _toggle(system, t, past, mode, x, switched_at, engaged, events)
 
 
-def _note_grasp(system) -> None:
-    """One line on stderr before the run where no squeeze holds every arm in the band."""
-    if not system.grasp.holds:
-        note = system.grasp.note(system.labels, system.scenario.force_limit.F_lim)
-        print(f"ffdock: note: {note}", file=sys.stderr)
-
-
 def simulate(scenario: Scenario, *, progress=None, summary_only: bool = False, parts=()) -> Result:
     """Run the grasp and docking manoeuvre of ``scenario``.
 
@@ -567,7 +566,7 @@ def simulate(scenario: Scenario, *, progress=None, summary_only: bool = False, p
         _cvode(sv.method)  # before anything runs
     system = DockingSystem(scenario, parts=parts)
     check_reach(system)
-    _note_grasp(system)
+    note_grasp(system)
     noted = soft_gripper_before(system)
     print_notes(noted)
     watch = SingularWatch(system)

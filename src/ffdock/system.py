@@ -50,6 +50,7 @@ import numpy as np
 
 from . import attitude as att
 from . import dynamics as dy
+from . import space_system as sp
 from ._ext import load
 from ._layout import Guard, Part, _guards, _Layout
 from .composition import blocks_of, check_names, named_books
@@ -64,6 +65,8 @@ from .scenario import Scenario
 _system = load("_system")
 _kernel = load("_kernel")
 _forces = load("_forces")
+_contact3 = load("_contact3")
+_object3 = load("_object3")
 
 __all__ = ["IMPULSE_STATES", "PHASES", "DockingSystem", "Guard", "Part"]
 
@@ -111,16 +114,9 @@ class DockingSystem:
     def __init__(self, scenario: Scenario, *, parts: Sequence[PythonPart] = ()):
         self.scenario = sc = scenario
         self.robot = robot = dy.load_robot(sc.robot.urdf or None, tips=sc.robot.tips or None)
-        if robot.task_dim == 3:
-            raise InputError(
-                "robot.urdf",
-                "has arms that move their tips out of the base's plane",
-                "expected arms in the base's x-y plane: the object and its faces are planar "
-                "(its controller in space is ffdock.impedance.ClosedLoop's; docking needs the "
-                "rigid object in space, not yet)",
-            )
-        if robot.task_dim != 2:
-            raise InputError("robot.urdf", "is not a planar robot", "expected a planar root joint")
+        #: Whether the arms move their tips in space: the object, its faces and the path in
+        #: three dimensions (:mod:`ffdock.space_system`).
+        self.space = robot.task_dim == 3
         self.rotor = att.rotor_index(robot, sc.attitude)
         self.labels = sc.robot.labels or robot.tips
         self.n_arms = n = len(robot.tips)
@@ -133,16 +129,26 @@ class DockingSystem:
         self.q0 = self._initial_configuration()
         data = robot.data()
         self.tip0 = np.array([dy.tip_position(robot, data, self.q0, tip) for tip in robot.tips])
-        self.obj0, self.faces, self.squeeze = _grasp_geometry(self.tip0, robot.tips)
         self.gaps = sc.contact.gaps(n)
-        if any(self.gaps):  # each face that much further in: the contact starts open
-            self.faces = tuple(
-                Face(f.normal, f.offset - g, f.anchor)
-                for f, g in zip(self.faces, self.gaps, strict=True)
+        if self.space:
+            self.obj0, self.faces, self.squeeze = sp.grasp_geometry(
+                self.tip0, robot.tips, self.gaps
             )
-        self.grasp = squeeze_set_points(-self.squeeze, self.tip0, self.obj0, sc.force_limit.F_lim)
+            self.grasp = sp.squeeze_set_points(
+                -self.squeeze, self.tip0, self.obj0, sc.force_limit.F_lim
+            )
+        else:
+            self.obj0, self.faces, self.squeeze = _grasp_geometry(self.tip0, robot.tips)
+            if any(self.gaps):  # each face that much further in: the contact starts open
+                self.faces = tuple(
+                    Face(f.normal, f.offset - g, f.anchor)
+                    for f, g in zip(self.faces, self.gaps, strict=True)
+                )
+            self.grasp = squeeze_set_points(
+                -self.squeeze, self.tip0, self.obj0, sc.force_limit.F_lim
+            )
         layout, fl, cp, sn = _Layout(), sc.force_limit, sc.contact, sc.sensor
-        nv, d = robot.nv, 2
+        nv, d = robot.nv, robot.task_dim
         users = [*(spec.build() for spec in getattr(sc, "parts", ())), *parts]
         for extra in users:
             extra.name = getattr(extra, "name", None) or extra.kind
@@ -164,10 +170,14 @@ class DockingSystem:
         layout.add(
             "robot", None, robot, states=_robot_states(robot, "q") + _robot_states(robot, "v")
         )
+        self._contacts = [  # in space each contact's block declares its layout
+            _contact3.ContactBlock3(face, cp.kernel()) for face in self.faces
+        ] if self.space else [cp] * n  # fmt: skip
         for k in range(n):  # each arm's parts in the order its signals flow
+            c = self._contacts[k]
             add(
-                "contact", k, cp, states=cp.STATES, modes=cp.MODES, guards=cp.GUARDS,
-                outputs=cp.OUTPUTS,
+                "contact", k, c, states=c.STATES, modes=c.MODES, guards=c.GUARDS,
+                outputs=c.OUTPUTS,
             )  # fmt: skip
             add("sensor", k, sn, states=sn.STATES, outputs=("force",))
             add(
@@ -178,8 +188,14 @@ class DockingSystem:
                 "controller", k, sc.controller, states=sc.controller.arm_states(d),
                 outputs=sc.controller.STORED, name=f"controller.{self.labels[k]}",
             )  # fmt: skip
-        add("object", None, sc.object, states=OBJECT_STATES)
-        add("path", None, sc.path, states=sc.path.STATES)
+        if self.space:
+            self.body = sc.object.in_space()
+            add("object", None, self.body, states=sp.OBJECT3_STATES)
+            path_part = sp.path_in_space(sc.path)
+            add("path", None, path_part, states=path_part.STATES)
+        else:
+            add("object", None, sc.object, states=OBJECT_STATES)
+            add("path", None, sc.path, states=sc.path.STATES)
         if self.rotor is not None:  # after the path: the paper's layout is unchanged
             at_ = sc.attitude
             add(
@@ -201,7 +217,10 @@ class DockingSystem:
             sc.controller.at_capture(self), robot, sc.foundation, normals=self.squeeze,
             offsets=[p.states.start for p in self.parts_of("controller")], size=self.size,
         )  # fmt: skip
-        self.path = sc.path.kernel(self.squeeze, self.tip0, sc.trajectory)
+        if self.space:
+            self.path = sc.path.kernel3(self.squeeze, self.tip0, sc.trajectory)
+        else:
+            self.path = sc.path.kernel(self.squeeze, self.tip0, sc.trajectory)
         self._compose(added)
         self._q = np.zeros(robot.nq)
         self._v = slice(nv, 2 * nv)
@@ -231,17 +250,29 @@ class DockingSystem:
             return (self.replaced.get(part.name) or make(), part, arm)
 
         blocks = [(robot_block, self.part("robot"), None), (self.path, self.part("path"), None)]
+        d = self.robot.task_dim
+
+        def contact(k):
+            if self.space:
+                return self._contacts[k]
+            return _system.ContactBlock(self.faces[k], sc.contact.kernel())
+
         for k in range(n):
             blocks += [
-                block("contact", k, lambda k=k: _system.ContactBlock(self.faces[k], sc.contact.kernel())),
+                block("contact", k, lambda k=k: contact(k)),
                 block("sensor", k, lambda k=k: _system.SensorBlock(
                     sc.sensor.kernel(seed=sc.seed, arm=k, duration=sc.trajectory.t_final)
                 )),
-                block("force_limit", k, lambda k=k: _system.LimitBlock(self.limit_params(k).kernel())),
+                block("force_limit", k, lambda k=k: _system.LimitBlock(
+                    self.limit_params(k).kernel(), d
+                )),
             ]  # fmt: skip
         outputs = [p.outputs.start for p in controllers]
         blocks.append((_system.ControllerBlock(self.loop, outputs), controllers[0], None))
-        blocks.append(block("object", None, lambda: _system.ObjectBlock(sc.object.kernel(), n)))
+        if self.space:
+            blocks.append((_object3.ObjectBlock3(self.body.kernel(), n), self.part("object"), None))
+        else:
+            blocks.append(block("object", None, lambda: _system.ObjectBlock(sc.object.kernel(), n)))
         if self.rotor is not None:
             phi0 = math.radians(sc.initial.base_phi_deg)
             blocks.append(
@@ -331,8 +362,12 @@ class DockingSystem:
         robot = self.part("robot").states
         x[robot.start : robot.start + self.robot.nv] = dy.minimal_coordinates(self.robot, self.q0)
         obj = self.part("object").states
-        x[obj.start : obj.start + 3] = self.obj0
-        x[obj.start + 3 : obj.start + 6] = self.scenario.object.twist0
+        if self.space:
+            x[obj.start : obj.start + 6] = self.obj0
+            x[obj.start + 6 : obj.start + 12] = sp.twist_in_space(self.scenario.object)
+        else:
+            x[obj.start : obj.start + 3] = self.obj0
+            x[obj.start + 3 : obj.start + 6] = self.scenario.object.twist0
         self._copy(x, "STARTS")
         return x
 
@@ -345,10 +380,18 @@ class DockingSystem:
             return x
         start = self.part("robot").states.start
         qm = x[start : start + robot.nv].copy()
-        if not dy.recentre(robot, qm):
+        moved = dy.recentre(robot, qm)
+        theta = None
+        if self.space:  # the object's rotation vector too
+            obj = self.part("object").states.start
+            theta = x[obj + 3 : obj + 6].copy()
+            moved = dy.recentre_rotation(theta) or moved
+        if not moved:
             return x
         x = x.copy()
         x[start : start + robot.nv] = qm
+        if theta is not None:
+            x[obj + 3 : obj + 6] = theta
         return x
 
     def initial_mode(self, x: np.ndarray) -> np.ndarray:
@@ -590,8 +633,10 @@ class DockingSystem:
         tip_vel, p, L = self._pass.kinematics(q, v)
         self.kernel.observe(t, x, mode, tip_vel)
         return {
-            "tip": self.kernel.signals[self.signals.span("tip.pos")].reshape(-1, 2).copy(),
-            "tip_vel": tip_vel[:, :2],
+            "tip": self.kernel.signals[self.signals.span("tip.pos")]
+            .reshape(self.n_arms, -1)
+            .copy(),
+            "tip_vel": tip_vel[:, : self.robot.task_dim],
             "momentum": np.array([p[0], p[1], L[2]]),
             "guards": self.kernel.guards.copy(),
             "outputs": self.kernel.outputs.copy(),

@@ -14,8 +14,10 @@ What is drawn, by node path under the visualizer's root ``/meshcat``:
   ``F_lim`` and magenta from ``F_lim`` on;
 - ``grid``: grid lines every 0.25 m under the scene (meshcat's own grid and axes are hidden).
 
-The scene lies in the world plane ``z = 0``. The camera looks at it from ``+z``, tilted by
-:data:`_TILT` towards ``-y``, so that world ``+x`` points right and ``+y`` up in the image;
+The scene lies in the world plane ``z = 0``; a run in space (``result.spatial`` with an
+``obj_pose``) draws the object on its pose in space and the tips' paths at their heights. The
+camera looks at it from ``+z``, tilted by :data:`_TILT` (:data:`_TILT_SPACE` in space) towards
+``-y``, so that world ``+x`` points right and ``+y`` up in the image;
 the scene is shifted to put the centre of the run at the page's origin, where meshcat's
 orbit controls look.
 
@@ -54,6 +56,7 @@ _OBJECT_DEPTH = 0.06  # m: object thickness along z
 _DASH = 0.015  # m: dash (and gap) length of the reference paths
 _FOV = 30.0  # deg: vertical field of view of the camera (meshcat's default: 75)
 _TILT = 12.0  # deg: camera tilt from the vertical, towards -y
+_TILT_SPACE = 55.0  # deg: the same for a run in space, so that motion out of the plane shows
 _HIDDEN = 1e-4  # scale of a contact marker that is not shown
 _MIN_SIZE = 1e-3  # m: the object box is never drawn thinner than this
 _CAMERA = "/Cameras/default/rotated/<object>"  # meshcat's default camera
@@ -102,6 +105,8 @@ class _Run:
     normals: np.ndarray  # (n, 2) outward unit normals of the faces pressed, object frame
     offsets: np.ndarray  # (n,) m
     F_lim: float  # N
+    height: np.ndarray  # (N, n, 2) the tips' and their references' z, m (0: a planar run)
+    pose: np.ndarray | None = None  # (N, 7) the object's pose in space (p, quaternion x y z w)
 
 
 _FIELDS = ("t", "q", "tips", "tip", "tip_ref", "force", "compression", "obj", "F_lim")
@@ -141,7 +146,9 @@ def _check_result(result: Any, robot: Robot) -> _Run:
         )
     normals = np.array(
         [
-            check_finite_array(f"result.faces[{i}].normal", f.normal, (2,))
+            check_finite_array(
+                f"result.faces[{i}].normal", f.normal, (len(np.atleast_1d(f.normal)),)
+            )[:2]  # a face in space: its normal in the object's x-y plane, which is drawn
             for i, f in enumerate(faces)
         ]
     )
@@ -154,9 +161,16 @@ def _check_result(result: Any, robot: Robot) -> _Run:
         ]
     )
     F_lim = check_number("result.F_lim", result.F_lim, **POSITIVE)
-    for name in ("tip", "tip_ref"):  # the paths drawn in the plane of the grasp
+    height = np.zeros((n, arms, 2))
+    if width == 3:
+        height = np.stack([arrays["tip"][..., 2], arrays["tip_ref"][..., 2]], axis=-1)
+    for name in ("tip", "tip_ref"):  # x and y; z in height
         arrays[name] = arrays[name][..., :2]
-    return _Run(t=t, **arrays, normals=normals, offsets=offsets, F_lim=F_lim)
+    pose = None
+    if width == 3 and getattr(result, "obj_pose", None) is not None:  # the object in space
+        pose = check_finite_array("result.obj_pose", result.obj_pose, (n, 7))
+    return _Run(t=t, **arrays, normals=normals, offsets=offsets, F_lim=F_lim, height=height,
+                pose=pose)  # fmt: skip
 
 
 def _object_box(run: _Run, compression: np.ndarray, default_half: float) -> np.ndarray:
@@ -201,6 +215,8 @@ class _Frames:
     obj: np.ndarray  # (F, 3) m, m, rad
     box: np.ndarray  # (F, 2, 2) object box corners, see _object_box
     rest: np.ndarray  # (2, 2) the same without compression
+    height: np.ndarray  # (F, n, 2) the tips' and references' z, m
+    pose: np.ndarray | None  # (F, 7) the object's pose in space, or None
 
 
 def _frame_times(t: np.ndarray, fps: float) -> np.ndarray:
@@ -243,10 +259,21 @@ def _resample(run: _Run, model: pin.Model, fps: float, object_height: float) -> 
         obj=lerp(run.obj),
         box=_object_box(run, compression, object_height / 2),
         rest=_object_box(run, np.zeros_like(compression[:1]), object_height / 2)[0],
+        height=lerp(run.height),
+        pose=None if run.pose is None else lerp(run.pose),
     )
 
 
 # --------------------------------------------------------------------------- geometry helpers
+
+
+def _placement(pose: np.ndarray) -> np.ndarray:
+    """4x4 pose in the world frame of a position (m) and a quaternion ``x, y, z, w`` (7,),
+    normalised here (a quaternion interpolated between samples)."""
+    T = np.eye(4)
+    T[0:3, 0:3] = pin.Quaternion(*np.roll(pose[3:] / np.linalg.norm(pose[3:]), 1)).matrix()
+    T[0:3, 3] = pose[:3]
+    return T
 
 
 def _homogeneous(x: float, y: float, phi: float, z: float = 0.0) -> np.ndarray:
@@ -258,26 +285,30 @@ def _homogeneous(x: float, y: float, phi: float, z: float = 0.0) -> np.ndarray:
     return T
 
 
-def _dashes(xy: np.ndarray, dash: float) -> np.ndarray | None:
-    """Vertices (3, 2m) of dashes along a path ``xy`` (M, 2) m, for meshcat LineSegments."""
+def _dashes(xy: np.ndarray, dash: float, z: np.ndarray | None = None) -> np.ndarray | None:
+    """Vertices (3, 2m) of dashes along a path ``xy`` (M, 2) m at heights ``z`` (M,) m
+    (0 by default), for meshcat LineSegments."""
+    z = np.zeros(len(xy)) if z is None else z
     steps = np.linalg.norm(np.diff(xy, axis=0), axis=1)
     arc = np.concatenate([[0.0], np.cumsum(steps)])
     if arc[-1] < 2 * dash:
         return None
     keep = np.concatenate([[True], steps > 0])  # np.interp wants increasing abscissae
-    arc, xy = arc[keep], xy[keep]
+    arc, xy, z = arc[keep], xy[keep], z[keep]
     s = np.linspace(0.0, arc[-1], int(arc[-1] / dash) + 1)
     s = s[: 2 * (len(s) // 2)]  # whole dashes only
     pts = np.column_stack([np.interp(s, arc, xy[:, 0]), np.interp(s, arc, xy[:, 1])])
-    return np.vstack([pts.T, np.full(len(s), _PATH_Z)]).astype(np.float32)
+    return np.vstack([pts.T, np.interp(s, arc, z) + _PATH_Z]).astype(np.float32)
 
 
-def _polyline(xy: np.ndarray, max_points: int = 2000) -> np.ndarray:
-    """Vertices (3, M) of a path ``xy`` (N, 2) m, at most ``max_points``, for meshcat Line."""
+def _polyline(xy: np.ndarray, max_points: int = 2000, z: np.ndarray | None = None) -> np.ndarray:
+    """Vertices (3, M) of a path ``xy`` (N, 2) m at heights ``z`` (N,) m (0 by default), at
+    most ``max_points``, for meshcat Line."""
+    z = np.zeros(len(xy)) if z is None else z
     if len(xy) > max_points:
         idx = np.unique(np.linspace(0, len(xy) - 1, max_points).round().astype(int))
-        xy = xy[idx]
-    return np.vstack([xy.T, np.full(len(xy), _PATH_Z)]).astype(np.float32)
+        xy, z = xy[idx], z[idx]
+    return np.vstack([xy.T, z + _PATH_Z]).astype(np.float32)
 
 
 # --------------------------------------------------------------------------- the scene
@@ -357,11 +388,13 @@ class Scene:
         for arm, tip in enumerate(self.robot.tips):
             vis[f"paths/actual/{tip}"].set_object(
                 mg.Line(
-                    mg.PointsGeometry(_polyline(self.run.tip[:, arm])),
+                    mg.PointsGeometry(
+                        _polyline(self.run.tip[:, arm], z=self.run.height[:, arm, 0])
+                    ),
                     mg.LineBasicMaterial(color=_ACTUAL_COLOR),
                 )
             )
-            dashes = _dashes(self.run.tip_ref[:, arm], _DASH)
+            dashes = _dashes(self.run.tip_ref[:, arm], _DASH, self.run.height[:, arm, 1])
             if dashes is not None:
                 vis[f"paths/reference/{tip}"].set_object(
                     mg.LineSegments(
@@ -426,7 +459,8 @@ class Scene:
         )
 
     def _camera(self, vis) -> None:
-        """Aim meshcat's default camera at the run: from +z, tilted towards -y.
+        """Aim meshcat's default camera at the run: from +z, tilted towards -y (more for a
+        run in space, :data:`_TILT_SPACE`).
 
         meshcat's orbit controls look at the page's world origin, so the scene
         (``/meshcat``) is shifted to put the centre of the run there. The camera's position
@@ -441,7 +475,7 @@ class Scene:
         vis[_CAMERA].set_property("fov", _FOV)
         tan = math.tan(math.radians(_FOV / 2))
         distance = max(hy / tan, hx / (tan * 16 / 9))
-        tilt = math.radians(_TILT)
+        tilt = math.radians(_TILT if self.run.pose is None else _TILT_SPACE)
         vis[_CAMERA].set_property(
             "position", [0.0, distance * math.cos(tilt), distance * math.sin(tilt)]
         )
@@ -464,13 +498,14 @@ class Scene:
         # The box is drawn at rest, centred on its node: move the node to the box's centre
         # now and scale it to its size now.
         lo, hi = f.box[k]
-        T = _homogeneous(*f.obj[k]) @ _homogeneous(*(lo + hi) / 2, 0.0)
+        T = _homogeneous(*f.obj[k]) if f.pose is None else _placement(f.pose[k])
+        T = T @ _homogeneous(*(lo + hi) / 2, 0.0)
         out.append(("object", T, [*((hi - lo) / (f.rest[1] - f.rest[0])), 1.0]))
         for arm, tip in enumerate(self.robot.tips):
             force = float(f.force[k, arm])
             ratio = force / self.run.F_lim
             size = float(np.clip(ratio, 0.15, 3.0)) if force > 0.0 else _HIDDEN
-            T = _homogeneous(*f.tip[k, arm], 0.0, z=_PATH_Z)
+            T = _homogeneous(*f.tip[k, arm], 0.0, z=_PATH_Z + f.height[k, arm, 0])
             below, at_limit = (size, _HIDDEN) if ratio < 1.0 else (_HIDDEN, size)
             out.append((f"contacts/{tip}/below", T, [below] * 3))
             out.append((f"contacts/{tip}/at_limit", T, [at_limit] * 3))
