@@ -199,6 +199,28 @@ def test_newton_euler_typed_in(box, random_cases):
         np.testing.assert_array_equal(body.accelerate(x, points, forces, wrench), acc)
 
 
+def test_the_tabulated_aba_is_pinocchios(box):
+    """The block's accelerations, tabulated once from Pinocchio's ``aba`` (a free body's
+    are linear in the wrench and quadratic in the twist), against ``pin.aba`` called on the
+    body at random states and wrenches: to round-off (1e-13 of the largest acceleration,
+    the tabulation's sums of some 40 products of numbers of order one)."""
+    params, body, _ = box
+    rng = np.random.default_rng(20261224)
+    for _ in range(20):
+        x = np.concatenate([rng.normal(size=3), rng.uniform(-3, 3, 3), rng.normal(size=6) * 2])
+        wrench_b = rng.normal(size=6) * 5  # body frame, at the joint
+        R = _rotation(x[3:6])
+        wrench_w = np.concatenate([R @ wrench_b[:3], R @ wrench_b[3:]])  # world, at the centre
+        direct = body.aba(x, wrench_b)  # Pinocchio's, body-frame coordinates' rates
+        v_b, w_b = R.T @ x[6:9], R.T @ x[9:12]
+        rates = body.state_rates(x, wrench=wrench_w)
+        tabulated = np.concatenate(
+            [R.T @ rates[6:9] - np.cross(w_b, v_b), R.T @ rates[9:12]]
+        )  # the world's accelerations turned back into aba's coordinates
+        scale = np.abs(direct).max()
+        np.testing.assert_allclose(tabulated, direct, rtol=0, atol=1e-13 * scale)
+
+
 def test_rotation_vector_rate_against_finite_differences(box, random_cases):
     """``theta_dot`` is the rotation vector's rate under the world's ``omega``:
     ``exp([theta(t +- h)]x) = exp(+-h [omega]x) R``, central differences of scipy's

@@ -11,8 +11,8 @@ The state of the object (12 entries, world frame): the position ``p`` of its cen
   ``omega_b = R^T omega`` (``J_l = R J_r``; the compiled ``rv_rate``);
 - the accelerations, which are Pinocchio's: :class:`RigidBody3` holds a ``pin.Model`` of one
   body on a ``JointModelFreeFlyer`` (its centre at the joint's origin, its inertia tensor in
-  its own frame, no gravity) and calls ``pin.aba`` with the total wrench as the joint's
-  external force. No Euler equation is written here.
+  its own frame, no gravity) whose ``pin.aba``, with the total wrench as the joint's external
+  force, it tabulates once ("Cost" below). No Euler equation is written here.
 
 Pinocchio's free flyer reads ``q = (p, quaternion)`` and the body-frame twist
 ``v_q = (R^T v, R^T omega)``; ``aba`` returns ``a = d v_q / dt``, the derivative of those
@@ -29,11 +29,16 @@ on its tip, the object receives ``-f_k`` at the tip's point ``r_k``, so ``F = F_
 and ``tau = tau_ext - sum (r_k - p) x f_k`` about the centre, world axes, then turned into the
 body's frame for Pinocchio (``F_b = R^T F``, ``tau_b = R^T tau``).
 
-Cost: one evaluation is one Python call of ``pin.aba`` on the one-body model with its
-external force, bound once to live arrays (as :class:`ffdock.robot_pass.RobotPass` binds the
-robot's pass), and about 150 floating-point operations around it: the call takes 1.4 us,
-against 3.6 us for one ``pin.aba`` on the paper's planar robot (3.9 us on its free flyer),
-best of five repeats on the development machine.
+Cost: a Python call of ``pin.aba`` on the one-body model takes about 1.4 us (against 3.6 us
+for one ``pin.aba`` on the paper's planar robot), most of it the call itself; a right-hand side
+in space would spend a tenth of its time there. The body's ``aba`` is therefore tabulated once,
+when the body is built, from Pinocchio's own ``aba`` (``RigidBody3._tabulate``): without
+gravity a free body's body-frame accelerations do not depend on its configuration and are
+``a = M^-1 f + (v^T Q_i v)_i``, linear in the wrench ``f`` and quadratic in the twist ``v``, so
+six calls under unit wrenches at rest give the columns of ``M^-1`` and 21 calls under no wrench
+give the quadratic forms ``Q_i`` by polarisation. Each evaluation then takes about 250
+floating-point operations and no Python call; the tables are Pinocchio's numbers, and
+``tests/test_object3.py`` holds them to ``pin.aba`` at random states and wrenches to round-off.
 
 The chart ``theta`` is regular for ``|theta| < 2 pi``: whoever integrates the state
 re-centres it where a piece starts, as :func:`ffdock.dynamics.recentre` does the robot's
@@ -107,6 +112,59 @@ cdef class RigidBody3:
         self._fext = fext[joint].vector  # a live view of the joint's external force
         self._aba = partial(pin.aba, model, self.data, q, v, tau, fext)
         self._ddq = self.data.ddq  # a live view: aba writes its result there
+        self._tabulate()
+
+    def _tabulate(self):
+        """Pinocchio's ``aba`` of the body, tabulated (module docstring, "Cost"): the inverse
+        of the spatial inertia ``M^-1`` (its columns the accelerations under unit wrenches at
+        rest) and the quadratic form of the twist ``Q_i`` (the accelerations under no wrench,
+        ``a_i(v) = v^T Q_i v``, by polarisation: ``Q_jj = a(e_j)``, ``2 Q_jk = a(e_j + e_k) -
+        a(e_j) - a(e_k)``)."""
+        inverse, quadratic = np.zeros((6, 6)), np.zeros((6, 6, 6))
+        q, v, fext = np.asarray(self._q), np.asarray(self._v), np.asarray(self._fext)
+        q[:] = pin.neutral(self.model)
+
+        def aba(twist, wrench):
+            v[:], fext[:] = twist, wrench
+            self._aba()
+            return np.array(self._ddq)
+
+        unit, zero = np.eye(6), np.zeros(6)
+        for c in range(6):
+            inverse[:, c] = aba(zero, unit[c])
+            quadratic[:, c, c] = aba(unit[c], zero)
+        for j in range(6):
+            for k in range(j + 1, 6):
+                both = aba(unit[j] + unit[k], zero) - quadratic[:, j, j] - quadratic[:, k, k]
+                quadratic[:, j, k] = quadratic[:, k, j] = 0.5 * both
+        v[:], fext[:] = zero, zero
+        self._inverse, self._quadratic = inverse, quadratic
+
+    def aba(self, state, wrench):
+        """Pinocchio's ``aba`` of the body itself (not tabulated), for the tests: the
+        body-frame accelerations (6,) at ``state`` (12,) under the body-frame ``wrench``
+        (6,) at the joint."""
+        self._configured(state)
+        np.asarray(self._fext)[:] = wrench
+        self._aba()
+        out = np.array(self._ddq)
+        np.asarray(self._fext)[:] = 0.0
+        return out
+
+    cdef void accelerations(self, double* a) noexcept:
+        """The body-frame accelerations ``a`` (6,) under the wrench ``_fext`` at the twist
+        ``_v``: ``M^-1 f + (v^T Q_i v)_i``, the tabulated ``aba``."""
+        cdef int i, j, k
+        cdef double s, t
+        for i in range(6):
+            s = 0.0
+            for j in range(6):
+                s += self._inverse[i, j] * self._fext[j]
+                t = 0.0
+                for k in range(6):
+                    t += self._quadratic[i, j, k] * self._v[k]
+                s += self._v[j] * t
+            a[i] = s
 
     cdef void configure(self, const double* x, double* R) noexcept:
         """Pinocchio's ``q`` and body-frame ``v`` of the state ``x`` (12,), and ``R`` (3 x 3)."""
@@ -130,6 +188,7 @@ cdef class RigidBody3:
         cdef double m[3]
         cdef double w_v[3]
         cdef double acc[3]
+        cdef double a[6]
         cdef int i, k
         self.configure(x, R)
         for i in range(3):
@@ -144,15 +203,15 @@ cdef class RigidBody3:
                 tau[i] -= m[i]
         _turn(R, F, &self._fext[0], True)
         _turn(R, tau, &self._fext[3], True)
-        self._aba()
+        self.accelerations(a)
         for i in range(3):
             dx[i] = x[6 + i]
         rv_rate(&x[3], &self._v[3], &dx[3])
         _cross(&self._v[3], &self._v[0], w_v)
         for i in range(3):
-            acc[i] = self._ddq[i] + w_v[i]
+            acc[i] = a[i] + w_v[i]
         _turn(R, acc, &dx[6], False)
-        _turn(R, &self._ddq[3], &dx[9], False)
+        _turn(R, &a[3], &dx[9], False)
         return 0
 
     # ----------------------------------------------------------------------- from Python
