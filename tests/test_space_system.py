@@ -183,3 +183,46 @@ def test_the_half_circles_plane_is_two_orthonormal_vectors():
         PaperPathParams(u=(1.0, 1.0, 0.0))
     with pytest.raises(InputError, match=r"path\.v.*orthogonal to u"):
         PaperPathParams(u=(1.0, 0.0, 0.0), v=(0.6, 0.8, 0.0))
+
+
+VARIANTS = {  # the other laws in space, each on the same manoeuvre
+    "jacobian_transpose": {"controller.law": "jacobian_transpose",
+                           "force_limit.law": "force_tracking"},
+    "coulomb": {"contact.tangential": "coulomb"},
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def variants():
+    return {name: simulate(load_scenario("dock_3d", over)) for name, over in VARIANTS.items()}
+
+
+@pytest.mark.parametrize("name", VARIANTS)
+def test_the_other_laws_dock_in_space_with_the_same_books(variants, name):
+    # The transposed-Jacobian law acts in the same three translations (its force tracking
+    # on the normal force), and Coulomb's law in each face's plane: the momentum, the books
+    # and the band hold as for the paper's laws.
+    run = variants[name]
+    assert run.status == "ok", run.message
+    drift = run.summary()["momentum_drift"]
+    assert drift["linear_rel"] <= DRIFT and drift["angular_rel"] <= DRIFT
+    assert max(run.summary()["energy_residual"].values()) <= BOOKS_CLOSE
+    for arm, book in run.books:
+        if book.kind == "dissipated":
+            series = run.energy[f"{book.name}_{arm}" if arm else book.name]
+            assert np.diff(series).min() >= -FALL, (book.name, arm)
+    F = run.force[run.t >= run.scenario.trajectory.t0]
+    assert F.min() >= BAND[0] and F.max() <= BAND[1], (F.min(), F.max())
+
+
+def test_friction_in_space_stays_inside_its_cone(variants):
+    # |F_t| <= mu_s F at every sample (Coulomb's cone in the face's plane), to the pad
+    # force's rounding (1e-9 N): the sticking guard |F_t| - mu_s F is an event the solver
+    # locates, so a sample past it would be a missed slip.
+    run = variants["coulomb"]
+    mu_s = run.scenario.contact.mu_s
+    excess = np.abs(run.tangential) - mu_s * run.force
+    assert excess.max() <= 1e-9, excess.max()
+    assert (
+        np.hypot(run.series["contact.tangential_1"], run.series["contact.tangential_2"]).max() > 0
+    )

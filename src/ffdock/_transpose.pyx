@@ -30,8 +30,8 @@ cdef class TransposeArm:
 
     Parameters
     ----------
-    d : {1, 2}
-        Task dimension.
+    d : {1, 2, 3}
+        Task dimension (3: an arm of three translations in space).
     offset : int
         Where the arm's state block starts in the state vector.
     K_p, K_d : float
@@ -40,9 +40,9 @@ cdef class TransposeArm:
     """
 
     def __init__(self, *, int d, int offset, double K_p, double K_d):
-        if d not in (1, 2) or not (K_p >= 0.0 and K_d >= 0.0):
+        if d not in (1, 2, 3) or not (K_p >= 0.0 and K_d >= 0.0):
             raise ValueError(f"TransposeArm: d = {d}, K_p = {K_p}, K_d = {K_d}; expected d in "
-                             "(1, 2), K_p >= 0 and K_d >= 0")
+                             "(1, 2, 3), K_p >= 0 and K_d >= 0")
         self.d, self.offset, self.books = d, offset, offset + d
         self.K_p, self.K_d = K_p, K_d
 

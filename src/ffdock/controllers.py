@@ -88,7 +88,7 @@ class JacobianTransposeParams(ControlParams):
     def arm_states(self, d: int) -> tuple[str, ...]:
         """One arm's states: ``z = x_ref - x``, then its books (work and dissipation, J)."""
         return (
-            *(f"z_{a}" for a in ("x", "y")[:d]),
+            *(f"z_{a}" for a in ("x", "y", "z")[:d]),
             *(b.source for b in self.BOOKS if b.kind != "stored"),
         )
 
