@@ -35,6 +35,7 @@ _contact3 = load("_contact3")
 __all__ = [
     "OBJECT3_STATES",
     "PathInSpace",
+    "from_the_centre",
     "grasp_geometry",
     "path_in_space",
     "squeeze_set_points",
@@ -54,18 +55,8 @@ def grasp_geometry(tips: np.ndarray, names, gaps=None):
     (:class:`ffdock._contact3.Face3`, in the object's frame; ``gaps`` (n_arms,) m further
     in along its normal) and each arm's squeeze direction (n_arms, 3), world (module
     docstring)."""
-    tips = np.asarray(tips, dtype=float)
-    centre = tips.mean(axis=0)
-    arms = tips - centre
-    reach = np.linalg.norm(arms, axis=1)
-    for name, r in zip(names, reach, strict=True):
-        if r < 1e-6:
-            raise InputError(
-                "initial.joints_deg",
-                f"puts tip {name!r} at the centre of the tips",
-                "expected the tips apart, each touching its own face of the object",
-            )
-    normals = arms / reach[:, None]
+    centre, normals, _ = from_the_centre(tips, names)
+    arms = np.asarray(tips, dtype=float) - centre
     x_b = normals[0]
     up = np.array([0.0, 1.0, 0.0]) if abs(x_b[2]) > 0.9 else np.array([0.0, 0.0, 1.0])
     z_b = up - (up @ x_b) * x_b
@@ -77,6 +68,24 @@ def grasp_geometry(tips: np.ndarray, names, gaps=None):
         for n, arm, g in zip(normals, arms, gaps, strict=True)
     )
     return np.r_[centre, pin.log3(R)], faces, -normals
+
+
+def from_the_centre(tips, names):
+    """The tips' centroid, each tip's unit direction from it and its distance (m), in the
+    plane or in space: the grasp geometry's (``(d,), (n_arms, d), (n_arms,)``); one line
+    naming ``initial.joints_deg`` for a tip at the centroid (it would have no face)."""
+    tips = np.asarray(tips, dtype=float)
+    centre = tips.mean(axis=0)
+    arms = tips - centre
+    reach = np.linalg.norm(arms, axis=1)
+    for name, r in zip(names, reach, strict=True):
+        if r < 1e-6:
+            raise InputError(
+                "initial.joints_deg",
+                f"puts tip {name!r} at the centre of the tips",
+                "expected the tips apart, each touching its own face of the object",
+            )
+    return centre, arms / reach[:, None], reach
 
 
 def squeeze_set_points(normals, points, centre, F_lim: float) -> Squeeze:

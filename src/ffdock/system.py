@@ -656,17 +656,7 @@ def _robot_states(robot: dy.Robot, prefix: str) -> tuple[str, ...]:
 
 def _grasp_geometry(tips: np.ndarray, names: tuple[str, ...]):
     """The object's pose at t = 0, the faces in its frame and the squeeze directions (module docstring)."""
-    centre = tips.mean(axis=0)
-    arms = tips - centre
-    reach = np.linalg.norm(arms, axis=1)
-    for name, r in zip(names, reach, strict=True):
-        if r < 1e-6:
-            raise InputError(
-                "initial.joints_deg",
-                f"puts tip {name!r} at the centre of the tips",
-                "expected the tips apart, each touching its own face of the object",
-            )
-    normals = arms / reach[:, None]
+    centre, normals, reach = sp.from_the_centre(tips, names)
     phi = math.atan2(normals[0, 1], normals[0, 0])
     c, s = math.cos(phi), math.sin(phi)
     faces = tuple(
