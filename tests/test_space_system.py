@@ -226,3 +226,26 @@ def test_friction_in_space_stays_inside_its_cone(variants):
     assert (
         np.hypot(run.series["contact.tangential_1"], run.series["contact.tangential_2"]).max() > 0
     )
+
+
+def test_the_half_circle_in_a_tilted_plane_docks_in_that_plane():
+    # The paper's path law in the plane of u = x and v = (0, 0.8, 0.6) on the 3-D robot: the
+    # tips' references end 2 R / omega along v from where docking began (Eqs 16-19 typed:
+    # the integral of R sin(omega tau) over the half circle), the momentum and the books
+    # hold, and the object leaves the base's plane with them.
+    v = np.array([0.0, 0.8, 0.6])
+    run = simulate(load_scenario("dock_3d", {
+        "path.law": "paper", "path.v": v.tolist(), "trajectory.t_end": 2.75,
+    }))  # fmt: skip
+    tr = run.scenario.trajectory
+    assert run.status == "ok", run.message
+    omega = math.pi / (tr.t_end - tr.t0)
+    i0 = int(np.searchsorted(run.t, tr.t0))
+    shift = run.tip_ref[-1] - run.tip_ref[i0]
+    np.testing.assert_allclose(shift, np.tile(2 * tr.R / omega * v, (2, 1)), rtol=0, atol=1e-12)
+    drift = run.summary()["momentum_drift"]
+    assert drift["linear_rel"] <= DRIFT and drift["angular_rel"] <= DRIFT
+    assert max(run.summary()["energy_residual"].values()) <= BOOKS_CLOSE
+    rise = run.obj_pose[-1, 2] - run.obj_pose[i0, 2]
+    # the tips track their references to about 2 cm (as in the plane): here 2 mm of 29 mm
+    assert rise == pytest.approx(2 * tr.R / omega * v[2], rel=0.1)
