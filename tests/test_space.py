@@ -140,6 +140,18 @@ def test_the_plane_writes_no_3d_arrays(pairs):
     plane, _ = pairs["paper"]
     assert plane.base_pose is None and plane.obj_pose is None
     assert {"base_attitude.png", "tip_paths_3d.png", "tip_z.png"}.isdisjoint(figures(plane))
+    assert plane.summary()["base_attitude"] is None
+
+
+def test_the_attitude_of_a_turn_in_the_plane_is_its_heading(pairs):
+    # the free flyer's rotation since t = 0 is the plane's turn about z: its angle the
+    # heading's, its axis z. 1e-5 deg: the tips' XY_TOL (1e-7 m) over a lever of 0.5 m is
+    # 1.1e-5 deg, the bound the runs' agreement is held to
+    plane, space = pairs["paper"]
+    att, s = space.summary()["base_attitude"], plane.summary()
+    assert att["end_deg"] == pytest.approx(abs(s["base_rotation_end_deg"]), abs=1e-5)
+    assert att["peak_deg"] == pytest.approx(abs(s["base_rotation_peak_deg"]), abs=1e-5)
+    np.testing.assert_allclose(np.abs(att["axis_end"]), [0.0, 0.0, 1.0], atol=1e-9)
 
 
 def test_the_rotation_vector_is_recentred_where_a_piece_starts(tmp_path):

@@ -249,3 +249,20 @@ def test_the_half_circle_in_a_tilted_plane_docks_in_that_plane():
     rise = run.obj_pose[-1, 2] - run.obj_pose[i0, 2]
     # the tips track their references to about 2 cm (as in the plane): here 2 mm of 29 mm
     assert rise == pytest.approx(2 * tr.R / omega * v[2], rel=0.1)
+
+
+def test_the_summary_gives_the_bases_attitude_in_space(run):
+    # The rotation since t = 0 about any axis, against Pinocchio's log3 of R(t) R(0)^T from
+    # the base's quaternions; the heading's turn about z is a part of it only.
+    att = run.summary()["base_attitude"]
+
+    def matrix(pose):
+        x, y, z, w = pose[3:7]
+        return pin.Quaternion(w, x, y, z).matrix()
+
+    turns = [pin.log3(matrix(p) @ matrix(run.base_pose[0]).T) for p in run.base_pose]
+    angles = np.degrees(np.linalg.norm(turns, axis=1))
+    assert att["end_deg"] == pytest.approx(angles[-1], abs=1e-9)
+    assert att["peak_deg"] == pytest.approx(angles.max(), abs=1e-9)
+    np.testing.assert_allclose(att["axis_end"], turns[-1] / np.linalg.norm(turns[-1]), atol=1e-9)
+    assert att["end_deg"] > 5 * abs(run.summary()["base_rotation_end_deg"])  # not about z

@@ -71,6 +71,15 @@ def _print_summary(summary: dict, out: Path) -> None:
                 f"{summary['base_rotation_peak_t']:.3f} s",
             )
         )
+    attitude = summary.get("base_attitude")
+    if attitude:  # in space: the rotation since t = 0 about any axis
+        rows.append(
+            (
+                "base attitude (angle from t = 0)",
+                f"{attitude['end_deg']:.4f} deg at end, peak {attitude['peak_deg']:.4f} deg at "
+                f"{attitude['peak_t']:.3f} s",
+            )
+        )
     end = summary.get("path_end_error")
     if end:
         rows.append(

@@ -52,8 +52,10 @@ __all__ = [
     "atomic_write_text",
     "check_owned",
     "exchange",
+    "json_default",
     "mark",
     "output_directory",
+    "same_array",
     "source_of",
 ]
 
@@ -352,3 +354,23 @@ def _fsync_dir(path: Path) -> None:
             os.fsync(fd)
         finally:
             os.close(fd)
+
+
+def same_array(a, b) -> bool:
+    """Whether ``b`` is an array of ``a``'s dtype and values (NaN equal to NaN for floats)."""
+    import numpy as np
+
+    return (
+        isinstance(b, np.ndarray)
+        and a.dtype == b.dtype
+        and np.array_equal(a, b, equal_nan=a.dtype.kind in "fc")
+    )
+
+
+def json_default(obj):
+    """``json.dumps``'s ``default`` for NumPy's scalars: their Python value; else TypeError."""
+    import numpy as np
+
+    if isinstance(obj, np.floating | np.integer):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")

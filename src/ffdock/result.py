@@ -66,7 +66,7 @@ from .columns import (
 )
 from .errors import InputError, InstallError, show
 from .grasp import Face
-from .io import atomic_write_bytes, atomic_write_text, mark
+from .io import atomic_write_bytes, atomic_write_text, json_default, mark, same_array
 from .path_end import path_end_error
 from .scenario import Scenario, scenario_from_dict, scenario_to_dict
 from .system import IMPULSE_STATES, PHASES
@@ -277,6 +277,17 @@ class Result:
             "peak_actuator_power_W": peak,
         }
 
+    def _attitude_summary(self) -> dict | None:
+        """In space, the base's rotation since t = 0 (:meth:`attitude`), the heading's
+        ``base_rotation`` being its turn about z alone: its angle at the end and its largest
+        (deg, >= 0), when, and its axis at the end (world); None in the plane."""
+        if not self.spatial or not self.t.size:
+            return None
+        angle, axis = self.attitude()
+        i = int(np.argmax(angle))
+        return {"end_deg": math.degrees(float(angle[-1])), "peak_deg": math.degrees(float(angle[i])),
+                "peak_t": float(self.t[i]), "axis_end": [float(a) for a in axis[-1]]}  # fmt: skip
+
     def peak_base_rotation(self) -> tuple[float, float | None]:
         """The base's largest rotation from its initial angle (rad, signed) and when (s).
 
@@ -386,6 +397,7 @@ class Result:
             "base_rotation_peak_rad": peak,
             "base_rotation_peak_deg": math.degrees(peak),
             "base_rotation_peak_t": t_peak,
+            "base_attitude": self._attitude_summary(),
             "momentum_drift": self.momentum_drift() if self.t.size else None,
             "path_end_error": path_end_error(self),
             "energy_residual": self.energy_residual() if self.t.size else None,
@@ -469,7 +481,7 @@ class Result:
         summary["scenario_values"] = scenario_to_dict(self.scenario)
         atomic_write_text(
             paths["summary"],
-            json.dumps(summary, indent=2, allow_nan=False, default=_json_default) + "\n",
+            json.dumps(summary, indent=2, allow_nan=False, default=json_default) + "\n",
         )
         return paths
 
@@ -497,7 +509,7 @@ class Result:
             "power": list(self.power),
             "books": [[tip, dataclasses.asdict(book)] for tip, book in self.books],
         }
-        return json.dumps(meta, allow_nan=False, default=_json_default)
+        return json.dumps(meta, allow_nan=False, default=json_default)
 
     @classmethod
     def load(cls, directory: str | Path) -> Result:
@@ -581,10 +593,10 @@ class Result:
                 if a is not b:
                     return False
             elif isinstance(a, np.ndarray):
-                if not _same_array(a, b):
+                if not same_array(a, b):
                     return False
             elif isinstance(a, Mapping):
-                if list(a) != list(b) or not all(_same_array(a[k], b[k]) for k in a):
+                if list(a) != list(b) or not all(same_array(a[k], b[k]) for k in a):
                     return False
             elif a != b:
                 return False
@@ -678,17 +690,3 @@ Result.__doc__ = Result.__doc__.replace("{series}", series_table().replace("\n",
 
 #: The layout of ``trajectory.npz``'s ``meta`` entry that :meth:`Result.load` reads.
 NPZ_FORMAT = 1
-
-
-def _same_array(a, b) -> bool:
-    return (
-        isinstance(b, np.ndarray)
-        and a.dtype == b.dtype
-        and np.array_equal(a, b, equal_nan=a.dtype.kind in "fc")
-    )
-
-
-def _json_default(obj):
-    if isinstance(obj, np.floating | np.integer):
-        return obj.item()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
