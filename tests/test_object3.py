@@ -31,7 +31,7 @@ from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 from scipy.special import ellipk
 
-from ffdock import _grasp, _object3
+from ffdock import _grasp, _system
 from ffdock.body3 import Object3Params, object3_kinetic_energy, object3_momentum, plate_inertia
 from ffdock.errors import InputError
 
@@ -156,7 +156,7 @@ def random_cases(box):
 def _bound_block(body, n_arms=2, start=5):
     """The block bound as a kernel would bind it: its state at ``start`` of a longer state,
     its ports' signals one after another in the order of PORTS."""
-    block = _object3.ObjectBlock3(body, n_arms)
+    block = _system.ObjectBlock(body, n_arms)
     widths = [w * (n_arms if per_arm else 1) for *_, w, per_arm in block.PORTS]
     at = np.concatenate([[0], np.cumsum(widths)[:-1]])
     signals = np.zeros(sum(widths))

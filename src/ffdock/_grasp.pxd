@@ -72,7 +72,14 @@ cdef class PaperContact(ContactLaw):
 cdef class HuntCrossleyContact(ContactLaw):
     cdef readonly double K, n, lam
 
-cdef class RigidBody:
+cdef class FreeBody:
+    # A free rigid body whose state the object's block integrates (ffdock._system.ObjectBlock):
+    # in the plane (dim 2) its pose (x, y, phi) and rate, in space (dim 3) 12 entries.
+    cdef readonly int dim
+    cdef int rates(self, const double* x, int n, const double* points, const double* forces,
+                   const double* wrench, double* dx) except -1
+
+cdef class RigidBody(FreeBody):
     cdef readonly double mass, inertia
     cdef void acceleration(self, const double* pose, int n, const double* points,
                            const double* forces, const double* wrench,

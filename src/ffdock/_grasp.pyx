@@ -438,7 +438,21 @@ cdef class HuntCrossleyContact(ContactLaw):
         rate[0] = -self.K / self.lam if x > 0.0 and self.lam > 0.0 else 0.0
 
 
-cdef class RigidBody:
+cdef class FreeBody:
+    """A free rigid body as the object's block (:class:`ffdock._system.ObjectBlock`) runs it:
+    its state's rates under the opposites of the tips' forces and a wrench. ``dim`` 2: a body
+    of the plane (:class:`RigidBody`, state ``(x, y, phi)`` and its rate); 3: a body in space
+    (:class:`ffdock._object3.RigidBody3`, state ``(p, theta, v, omega)``)."""
+
+    cdef int rates(self, const double* x, int n, const double* points, const double* forces,
+                   const double* wrench, double* dx) except -1:
+        """``dx``: the rates of the body's state ``x`` under the opposites of the ``n`` forces
+        ``forces[dim k : dim (k + 1)]`` on the tips at ``points`` (world), and the ``wrench``
+        (force at the centre, N, then torque, N m, world) unless it is NULL."""
+        raise NotImplementedError(f"{type(self).__name__}: a body gives its state's rates")
+
+
+cdef class RigidBody(FreeBody):
     """The floating object: a free planar rigid body (readings, section 2).
 
     Parameters
@@ -450,7 +464,16 @@ cdef class RigidBody:
     """
 
     def __init__(self, *, double mass, double inertia):
-        self.mass, self.inertia = mass, inertia
+        self.mass, self.inertia, self.dim = mass, inertia, 2
+
+    cdef int rates(self, const double* x, int n, const double* points, const double* forces,
+                   const double* wrench, double* dx) except -1:
+        """The pose's rates, then :meth:`acceleration` (:meth:`FreeBody.rates`)."""
+        cdef int i
+        for i in range(3):
+            dx[i] = x[3 + i]
+        self.acceleration(x, n, points, forces, wrench, &dx[3])
+        return 0
 
     cdef void acceleration(self, const double* pose, int n, const double* points,
                            const double* forces, const double* wrench,

@@ -2,9 +2,9 @@
 """Declarations of :mod:`ffdock._object3`: the object as a rigid body in space, for the
 compiled blocks."""
 
-from ffdock._system cimport Block
+from ffdock._grasp cimport FreeBody
 
-cdef class RigidBody3:
+cdef class RigidBody3(FreeBody):
     # A free rigid body in space, its dynamics Pinocchio's (a free flyer of one body).
     cdef readonly double mass
     cdef readonly object model, data
@@ -17,9 +17,3 @@ cdef class RigidBody3:
     cdef void configure(self, const double* x, double* R) noexcept
     cdef int rates(self, const double* x, int n, const double* points, const double* forces,
                    const double* wrench, double* dx) except -1
-
-cdef class ObjectBlock3(Block):
-    # The object in space: its state (12) and its rates under the contacts and object.wrench.
-    cdef readonly RigidBody3 body
-    cdef readonly int n_arms
-    cdef int object_state_at, force_at, tip_pos_at, wrench_at, acc_at  # the ports' offsets

@@ -51,7 +51,7 @@ import numpy as np
 import pinocchio as pin
 
 from ffdock._rotation cimport rv_matrix, rv_quaternion, rv_rate
-from ffdock._system cimport RATES, Block, Evaluation
+from ffdock._grasp cimport FreeBody
 
 
 cdef inline void _cross(const double* a, const double* b, double* out) noexcept nogil:
@@ -79,7 +79,7 @@ def _flat(value, int size, str expected):
     return arr
 
 
-cdef class RigidBody3:
+cdef class RigidBody3(FreeBody):
     """The object, a free rigid body in space (module docstring); its dynamics Pinocchio's.
 
     Parameters
@@ -104,6 +104,7 @@ cdef class RigidBody3:
         joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "object")
         model.appendBodyToJoint(joint, pin.Inertia(mass, np.zeros(3), tensor), pin.SE3.Identity())
         self.mass, self.model, self.data = mass, model, model.createData()
+        self.dim = 3
         q, v, tau = np.zeros(7), np.zeros(6), np.zeros(6)
         fext = pin.StdVec_Force()
         for _ in range(model.njoints):
@@ -260,62 +261,3 @@ cdef class RigidBody3:
         pin.forwardKinematics(self.model, self.data, q, v)
         h = self.data.oMi[1].act(self.model.inertias[1] * self.data.v[1])
         return np.array(h.linear), np.array(h.angular)
-
-
-cdef class ObjectBlock3(Block):
-    """The object in space (:class:`RigidBody3`): its state (12) as the signal
-    ``object.state``; its rates under the contacts' forces (``contact.force``, 3 per arm, on
-    the tips: the object receives their opposites at ``tip.pos``) and the wrench
-    ``object.wrench`` that other parts add (force at its centre, N, then torque, N m, world);
-    its accelerations ``(v_dot, omega_dot)`` as ``object.acc`` (world), in the right-hand
-    side only, as the planar :class:`ffdock._system.ObjectBlock`."""
-
-    PORTS = (
-        ("publish", "sets", "object.state", 12, False),
-        ("evaluate", "reads", "contact.force", 3, True),
-        ("evaluate", "reads", "tip.pos", 3, True),
-        ("evaluate", "sums", "object.wrench", 6, False),
-        ("evaluate", "sets", "object.acc", 6, False),
-    )
-
-    def __init__(self, RigidBody3 body, int n_arms):
-        self.body, self.n_arms = body, n_arms
-
-    def _bound(self, signals):
-        self.object_state_at = self.offset("object.state")
-        self.force_at = self.offset("contact.force")
-        self.tip_pos_at = self.offset("tip.pos")
-        self.wrench_at = self.offset("object.wrench")
-        self.acc_at = self.offset("object.acc")
-
-    cdef int publish(self, Evaluation ev) except -1:
-        cdef int i
-        for i in range(12):
-            ev.signals[self.object_state_at + i] = ev.x[self.state + i]
-        return 0
-
-    cdef int evaluate(self, Evaluation ev) except -1:
-        cdef int i, o = self.state
-        cdef double* sig = &ev.signals[0]
-        if ev.task != RATES:
-            return 0
-        self.body.rates(&ev.x[o], self.n_arms, sig + self.tip_pos_at, sig + self.force_at,
-                        sig + self.wrench_at, &ev.dx[o])
-        for i in range(6):
-            sig[self.acc_at + i] = ev.dx[o + 6 + i]
-        return 0
-
-    def run(self, x, signals):
-        """The block's stages on one state from Python (tests): ``publish`` then ``evaluate``
-        of a right-hand side at the whole state ``x`` on the signal array ``signals`` that
-        the block was bound to (:meth:`Block.bind`); the rates of ``x`` (its own block set,
-        the rest zero)."""
-        cdef Evaluation ev = Evaluation(0, 0, 0)
-        ev.task, ev.t = RATES, 0.0
-        ev.x = np.ascontiguousarray(x, dtype=float)
-        ev.mode = np.zeros(1, dtype=np.intc)
-        rates = np.zeros(ev.x.shape[0])
-        ev.dx, ev.signals = rates, signals
-        self.publish(ev)
-        self.evaluate(ev)
-        return rates

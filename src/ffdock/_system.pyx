@@ -40,7 +40,7 @@ from ffdock._rotation cimport rv_matrix, rv_quaternion
 
 import numpy as np
 
-from ffdock._grasp cimport ContactLaw, ContactTerms, Face, FrictionTerms, Geometry, RigidBody
+from ffdock._grasp cimport ContactLaw, ContactTerms, Face, FreeBody, FrictionTerms, Geometry
 from ffdock._impedance cimport ControlLoop
 from ffdock._limits cimport ForceLimitLaw, ForceSensor, Limit
 
@@ -548,24 +548,39 @@ cdef class ControllerBlock(Block):
 
 
 cdef class ObjectBlock(Block):
-    """The object (:class:`ffdock._grasp.RigidBody`): its pose and twist as the signal
-    ``object.state``; its acceleration under the contacts' forces (their opposites, at the
-    tips) and the wrench ``object.wrench`` that other parts add (force at its centre, N, and
-    torque, N m)."""
+    """The object (a :class:`ffdock._grasp.FreeBody`): its state as the signal ``object.state``;
+    its rates under the contacts' forces (their opposites, at the tips) and the wrench
+    ``object.wrench`` that other parts add (force at its centre, N, then torque, N m, world);
+    its accelerations as ``object.acc``, in the right-hand side only.
 
-    PORTS = (
-        ("publish", "sets", "object.state", 6, False),
-        ("evaluate", "reads", "contact.force", 2, True),
-        ("evaluate", "reads", "tip.pos", 2, True),
-        ("evaluate", "sums", "object.wrench", 3, False),
-        ("evaluate", "sets", "object.acc", 3, False),
-    )
-    cdef readonly RigidBody body
+    In the plane (:class:`ffdock._grasp.RigidBody`) the state is the pose ``(x, y, phi)`` and
+    its rate (6), the forces 2 per arm, the wrench and the accelerations 3; in space
+    (:class:`ffdock._object3.RigidBody3`) the state is ``(p, theta, v, omega)`` (12), the forces
+    3 per arm, the wrench ``(F, tau)`` and the accelerations ``(v_dot, omega_dot)`` 6."""
+
+    cdef readonly FreeBody body
     cdef readonly int n_arms
+    cdef int half  # the state's half: the pose's coordinates (3 in the plane, 6 in space)
     cdef int object_state_at, force_at, tip_pos_at, wrench_at, acc_at  # the ports' offsets (_bound)
 
-    def __init__(self, RigidBody body, int n_arms):
+    def __init__(self, FreeBody body, int n_arms):
+        if body.dim not in (2, 3):
+            raise ValueError(f"ObjectBlock: a body of dim 2 or 3, got {body.dim}")
         self.body, self.n_arms = body, n_arms
+        self.half = 3 if body.dim == 2 else 6
+
+    @property
+    def PORTS(self):
+        """The object's state and accelerations, the tips' forces and positions, the wrench:
+        widths of its body's dimension (class docstring)."""
+        cdef int d = self.body.dim, h = self.half
+        return (
+            ("publish", "sets", "object.state", 2 * h, False),
+            ("evaluate", "reads", "contact.force", d, True),
+            ("evaluate", "reads", "tip.pos", d, True),
+            ("evaluate", "sums", "object.wrench", h, False),
+            ("evaluate", "sets", "object.acc", h, False),
+        )
 
     def _bound(self, signals):
         self.object_state_at = self.offset("object.state")
@@ -576,19 +591,32 @@ cdef class ObjectBlock(Block):
 
     cdef int publish(self, Evaluation ev) except -1:
         cdef int i
-        for i in range(6):
+        for i in range(2 * self.half):
             ev.signals[self.object_state_at + i] = ev.x[self.state + i]
         return 0
 
     cdef int evaluate(self, Evaluation ev) except -1:
-        cdef int i, o = self.state
+        cdef int i, o = self.state, h = self.half
         cdef double* sig = &ev.signals[0]
         if ev.task != RATES:
             return 0
-        for i in range(3):
-            ev.dx[o + i] = ev.x[o + 3 + i]
-        self.body.acceleration(&ev.x[o], self.n_arms, sig + self.tip_pos_at, sig + self.force_at,
-                               sig + self.wrench_at, &ev.dx[o + 3])
-        for i in range(3):
-            sig[self.acc_at + i] = ev.dx[o + 3 + i]
+        self.body.rates(&ev.x[o], self.n_arms, sig + self.tip_pos_at, sig + self.force_at,
+                        sig + self.wrench_at, &ev.dx[o])
+        for i in range(h):
+            sig[self.acc_at + i] = ev.dx[o + h + i]
         return 0
+
+    def run(self, x, signals):
+        """The block's stages on one state from Python (tests): ``publish`` then ``evaluate``
+        of a right-hand side at the whole state ``x`` on the signal array ``signals`` that
+        the block was bound to (:meth:`Block.bind`); the rates of ``x`` (its own block set,
+        the rest zero)."""
+        cdef Evaluation ev = Evaluation(0, 0, 0)
+        ev.task, ev.t = RATES, 0.0
+        ev.x = np.ascontiguousarray(x, dtype=float)
+        ev.mode = np.zeros(1, dtype=np.intc)
+        rates = np.zeros(ev.x.shape[0])
+        ev.dx, ev.signals = rates, signals
+        self.publish(ev)
+        self.evaluate(ev)
+        return rates

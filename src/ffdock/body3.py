@@ -5,7 +5,7 @@ inertia ``I_b`` (a 3 x 3 tensor about its centre of mass, in its own frame). Its
 ``(p, theta, v, omega)`` (12 entries, world frame: the centre's position, the orientation's
 rotation vector, the centre's velocity, the angular velocity), and its dynamics are
 Pinocchio's: the compiled :class:`ffdock._object3.RigidBody3` is a free flyer of one body,
-and :class:`ffdock._object3.ObjectBlock3` the block that runs it in a right-hand side.
+and :class:`ffdock._system.ObjectBlock` the block that runs it in a right-hand side (the plane's, of its body's dimension).
 
 :class:`Object3Params` takes the inertia in one of three forms: a 3 x 3 tensor; principal
 moments and the principal axes; or one number, ``I_zz`` of a thin plate in the x-y plane

@@ -4,7 +4,7 @@ whose arms move their tips in three dimensions (``robot.task_dim == 3``).
 :class:`ffdock.system.DockingSystem` builds a run in space from the same list of parts as in
 the plane, each in three dimensions: the contacts on plane faces
 (:class:`ffdock._contact3.ContactBlock3`), the object a rigid body in space
-(:class:`ffdock._object3.ObjectBlock3`, :mod:`ffdock.body3`), the path in space
+(:class:`ffdock._system.ObjectBlock` of a :class:`ffdock._object3.RigidBody3`, :mod:`ffdock.body3`), the path in space
 (:mod:`ffdock._paths3`); the sensors, the force-limit laws and the controllers are the
 plane's, on signals of three entries per arm.
 

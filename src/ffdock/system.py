@@ -66,7 +66,6 @@ _system = load("_system")
 _kernel = load("_kernel")
 _forces = load("_forces")
 _contact3 = load("_contact3")
-_object3 = load("_object3")
 
 __all__ = ["IMPULSE_STATES", "PHASES", "DockingSystem", "Guard", "Part"]
 
@@ -269,10 +268,8 @@ class DockingSystem:
             ]  # fmt: skip
         outputs = [p.outputs.start for p in controllers]
         blocks.append((_system.ControllerBlock(self.loop, outputs), controllers[0], None))
-        if self.space:
-            blocks.append((_object3.ObjectBlock3(self.body.kernel(), n), self.part("object"), None))
-        else:
-            blocks.append(block("object", None, lambda: _system.ObjectBlock(sc.object.kernel(), n)))
+        body = self.body if self.space else sc.object  # whose kernel is a body of space, or not
+        blocks.append(block("object", None, lambda: _system.ObjectBlock(body.kernel(), n)))
         if self.rotor is not None:
             phi0 = math.radians(sc.initial.base_phi_deg)
             blocks.append(
