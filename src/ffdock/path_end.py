@@ -24,7 +24,16 @@ import numpy as np
 if TYPE_CHECKING:
     from .result import Result
 
-__all__ = ["in_space", "path_end_error", "path_end_pose", "path_end_pose_in_space"]
+__all__ = ["path_end_error", "path_end_pose", "path_end_pose_in_space"]
+
+
+def _docking_start(result: Result) -> int | None:
+    """The first sample at or after ``trajectory.t0``; None for a run that failed or ended
+    before the path did (``trajectory.t_end``)."""
+    tr, t = result.scenario.trajectory, result.t
+    if result.status != "ok" or not t.size or t[-1] < tr.t_end * (1 - 1e-12):
+        return None
+    return int(np.searchsorted(t, tr.t0))
 
 
 def path_end_pose(result: Result) -> np.ndarray | None:
@@ -37,11 +46,9 @@ def path_end_pose(result: Result) -> np.ndarray | None:
     """
     from scipy.spatial.transform import Rotation
 
-    tr = result.scenario.trajectory
-    t = result.t
-    if result.status != "ok" or not t.size or t[-1] < tr.t_end * (1 - 1e-12):
+    i0 = _docking_start(result)
+    if i0 is None:
         return None
-    i0 = int(np.searchsorted(t, tr.t0))
     start, end = result.tip_ref[i0, :, :2], result.tip_ref[-1, :, :2]  # (n_arms, 2): the plane
     c0, c1 = start.mean(axis=0), end.mean(axis=0)
     rotation = Rotation.identity()
@@ -55,30 +62,19 @@ def path_end_pose(result: Result) -> np.ndarray | None:
     return np.array([centre[0], centre[1], obj0[2] + turn])
 
 
-def in_space(path) -> bool:
-    """Whether the path ``[path]`` is posed in space: waypoints ``[x, y, z, rx, ry, rz]``, or
-    the half circle in a plane other than x-y."""
-    poses = getattr(path, "poses", ())
-    if poses and len(poses[0]) == 6:
-        return True
-    plane = (tuple(getattr(path, "u", (1.0, 0.0, 0.0))), tuple(getattr(path, "v", (0.0, 1.0, 0.0))))
-    return plane != ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
-
-
 def path_end_pose_in_space(result: Result) -> tuple[np.ndarray, np.ndarray] | None:
     """The path's last pose in space, ``(position (3,), rotation matrix (3, 3))``, world, for
-    a path posed in space (:func:`in_space`): the last waypoint, or for the half circle the
+    a path posed in space (its ``posed_in_space``, :mod:`ffdock.paths`): the last waypoint, or for the half circle the
     object's pose at ``t0`` moved by the tips' references' mean displacement from ``t0`` (the
     half circle translates the object); None where :func:`path_end_pose` is."""
     import pinocchio as pin
 
-    path, tr, t = result.scenario.path, result.scenario.trajectory, result.t
-    if result.status != "ok" or not t.size or t[-1] < tr.t_end * (1 - 1e-12):
+    path, i0 = result.scenario.path, _docking_start(result)
+    if i0 is None:
         return None
     if getattr(path, "poses", ()):
         last = np.asarray(path.poses[-1], dtype=float)
         return last[:3], pin.exp3(np.radians(last[3:]))
-    i0 = int(np.searchsorted(t, tr.t0))
     shift = result.tip_ref[-1].mean(axis=0) - result.tip_ref[i0].mean(axis=0)
     return result.obj_pose[i0, :3] + shift, _matrix(result.obj_pose[i0])
 
@@ -94,9 +90,9 @@ def path_end_error(result: Result) -> dict[str, float] | None:
     """``{"position_m", "angle_deg"}``: the object's distance (in the plane) from the path's
     last pose (:func:`path_end_pose`) at the run's end, and its angle less the pose's,
     wrapped to [-180, 180) degrees; None where :func:`path_end_pose` is. For a path posed in
-    space (:func:`in_space`) the distance in space from :func:`path_end_pose_in_space` and the
+    space (its ``posed_in_space``) the distance in space from :func:`path_end_pose_in_space` and the
     angle of the rotation between the two orientations, ``|log(R R_end^T)|`` (>= 0)."""
-    if in_space(result.scenario.path) and result.obj_pose is not None:
+    if getattr(result.scenario.path, "posed_in_space", False) and result.obj_pose is not None:
         import pinocchio as pin
 
         end = path_end_pose_in_space(result)

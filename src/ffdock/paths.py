@@ -94,6 +94,12 @@ class PathParams:
         squeezing along ``squeeze`` (n_arms, 2), in the manoeuvre's ``trajectory``."""
         raise NotImplementedError(f"{type(self).__name__}: a path law builds its compiled path")
 
+    @property
+    def posed_in_space(self) -> bool:
+        """Whether the path leaves the x-y plane (a plane or poses in space), so that only a
+        run in space can follow it; False for a law without such parameters."""
+        return False
+
     def kernel3(self, squeeze, tip0, trajectory: Trajectory):
         """The compiled path in space (:mod:`ffdock._paths3`) for tips at ``tip0``
         (n_arms, 3), m, squeezing along ``squeeze`` (n_arms, 3): a one-line error for a law
@@ -132,8 +138,13 @@ class PaperPathParams(PathParams):
                 "path.v", f"got {show(list(self.v))}", "expected a vector orthogonal to u"
             )
 
+    @property
+    def posed_in_space(self) -> bool:
+        """Whether the half circle's plane is other than x-y."""
+        return (tuple(self.u), tuple(self.v)) != ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+
     def kernel(self, squeeze, tip0, trajectory: Trajectory):
-        if tuple(self.u) != (1.0, 0.0, 0.0) or tuple(self.v) != (0.0, 1.0, 0.0):
+        if self.posed_in_space:
             raise InputError(
                 "path.u",
                 f"poses the half circle in the plane of {list(self.u)} and {list(self.v)} "
@@ -229,8 +240,13 @@ class WaypointsParams(PathParams):
         object.__setattr__(self, "poses", tuple(checked))
         object.__setattr__(self, "times", times)
 
+    @property
+    def posed_in_space(self) -> bool:
+        """Whether the poses are poses in space, ``[x, y, z, rx, ry, rz]``."""
+        return len(self.poses[0]) == 6
+
     def kernel(self, squeeze, tip0, trajectory: Trajectory):
-        if len(self.poses[0]) == 6:
+        if self.posed_in_space:
             raise InputError(
                 "path.poses",
                 "are poses in space [x, y, z, rx, ry, rz] in a run in the plane",
