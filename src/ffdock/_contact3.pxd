@@ -3,7 +3,7 @@
 space, for the other compiled modules and users' own parts."""
 
 from ffdock._grasp cimport ContactLaw
-from ffdock._system cimport Block
+from ffdock._system cimport ContactPorts
 
 cdef struct Geometry3:
     # One tip against one plane face of the object, world frame (m, m/s).
@@ -49,11 +49,8 @@ cdef class Face3:
 cdef void contact_terms3(ContactLaw law, const Geometry3* g, bint active, bint slipping,
                          const double* anchor, double free, Contact3Terms* out) noexcept nogil
 
-cdef class ContactBlock3(Block):
+cdef class ContactBlock3(ContactPorts):
     cdef readonly Face3 face
     cdef readonly ContactLaw law
     cdef Geometry3 g                  # of the last evaluate(), which account() reads
     cdef Contact3Terms c
-    # the ports' offsets (_bound)
-    cdef int tip_pos_at, tip_vel_at, object_state_at, force_at, normal_at, tip_acc_at
-    cdef int object_acc_at, normal_rate_at

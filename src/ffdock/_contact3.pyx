@@ -51,6 +51,8 @@ from ffdock._grasp cimport ContactLaw, ContactTerms
 from ffdock._rotation cimport rv_matrix
 from ffdock._system cimport GUARDS, RATES, Block, Evaluation
 
+from ffdock._system import contact_ports
+
 
 cdef inline double _dot(const double* a, const double* b) noexcept nogil:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -337,7 +339,7 @@ def compression_acceleration3(Face3 face, tip, tip_vel, tip_acc, body, body_acc)
     return face.compression_acceleration(&g, &acc[0], &b[0], &ba[0])
 
 
-cdef class ContactBlock3(Block):
+cdef class ContactBlock3(ContactPorts):
     """One arm's contact in space: its tip against its plane face of the object
     (:class:`Face3`) under its law (:class:`ffdock._grasp.ContactLaw`), the object's state the
     12 entries ``(p, theta, v, omega)`` of ``object.state``. Its states: what it dissipates,
@@ -348,16 +350,7 @@ cdef class ContactBlock3(Block):
     The layout's Python side (:attr:`SWITCHES`, :attr:`BOOKS`, :attr:`JUMPS`) is the planar
     contact's (:class:`ffdock.grasp.PadParams`), with two anchor states."""
 
-    PORTS = (
-        ("evaluate", "reads", "tip.pos", 3, True),
-        ("evaluate", "reads", "tip.vel", 3, True),
-        ("evaluate", "reads", "object.state", 12, False),
-        ("evaluate", "sets", "contact.force", 3, True),
-        ("evaluate", "sets", "contact.normal", 1, True),
-        ("account", "reads", "tip.acc", 3, True),
-        ("account", "reads", "object.acc", 6, False),
-        ("account", "sets", "contact.normal_rate", 1, True),
-    )
+    PORTS = contact_ports(3)
 
     def __init__(self, Face3 face, ContactLaw law):
         if law.coulomb and not law.R_p > 0:
@@ -425,16 +418,6 @@ cdef class ContactBlock3(Block):
         from ffdock.grasp import PadParams
 
         return PadParams.JUMPS
-
-    def _bound(self, signals):
-        self.tip_pos_at = self.offset("tip.pos")
-        self.tip_vel_at = self.offset("tip.vel")
-        self.object_state_at = self.offset("object.state")
-        self.force_at = self.offset("contact.force")
-        self.normal_at = self.offset("contact.normal")
-        self.tip_acc_at = self.offset("tip.acc")
-        self.object_acc_at = self.offset("object.acc")
-        self.normal_rate_at = self.offset("contact.normal_rate")
 
     cdef int evaluate(self, Evaluation ev) except -1:
         cdef double* sig = &ev.signals[0]

@@ -33,6 +33,12 @@ cdef class Block:
     cdef int evaluate(self, Evaluation ev) except -1
     cdef int account(self, Evaluation ev) except -1
 
+cdef class ContactPorts(Block):
+    # A contact's ports (the plane's ContactBlock, ffdock._contact3.ContactBlock3 in space):
+    # their offsets, resolved by the signals' names in _bound.
+    cdef int tip_pos_at, tip_vel_at, object_state_at, force_at, normal_at, tip_acc_at
+    cdef int object_acc_at, normal_rate_at
+
 cdef class RobotBlock(Block):
     # The robot: its state and tips as signals, from the closed loop's kinematics.
     cdef readonly ControlLoop loop

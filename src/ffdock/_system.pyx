@@ -254,33 +254,27 @@ cdef class RobotBlock(Block):
         return 0
 
 
-cdef class ContactBlock(Block):
-    """One arm's contact: its tip against its face of the object (:class:`ffdock._grasp.Face`)
-    under its law (:class:`ffdock._grasp.ContactLaw`). Its states: what it dissipates, the
-    pad's anchor and the gripper's free compression (:attr:`ffdock.grasp.PadParams.
-    PAD_STATES`); its guards are its switch and ``normal - crush_limit``; its outputs the
-    law's :data:`ffdock.grasp.CONTACT_OUTPUTS`."""
-
-    PORTS = (
-        ("evaluate", "reads", "tip.pos", 2, True),
-        ("evaluate", "reads", "tip.vel", 2, True),
-        ("evaluate", "reads", "object.state", 6, False),
-        ("evaluate", "sets", "contact.force", 2, True),
+def contact_ports(int d):
+    """One arm's contact's ports, ``d`` entries per arm for the tip and its force (2 in the
+    plane, 3 in space): it reads the tip and the object's state (6 in the plane, 12 in
+    space), sets the force and the normal force, and in ``account`` reads the tip's and the
+    object's accelerations (3 or 6) and sets the normal force's rate."""
+    cdef int state = 6 if d == 2 else 12
+    return (
+        ("evaluate", "reads", "tip.pos", d, True),
+        ("evaluate", "reads", "tip.vel", d, True),
+        ("evaluate", "reads", "object.state", state, False),
+        ("evaluate", "sets", "contact.force", d, True),
         ("evaluate", "sets", "contact.normal", 1, True),
-        ("account", "reads", "tip.acc", 2, True),
-        ("account", "reads", "object.acc", 3, False),
+        ("account", "reads", "tip.acc", d, True),
+        ("account", "reads", "object.acc", state // 2, False),
         ("account", "sets", "contact.normal_rate", 1, True),
     )
-    cdef readonly Face face
-    cdef readonly ContactLaw law
-    cdef Geometry g                   # of the last evaluate(), which account() reads
-    cdef ContactTerms c
-    # the ports' offsets (_bound)
-    cdef int tip_pos_at, tip_vel_at, object_state_at, force_at, normal_at, tip_acc_at
-    cdef int object_acc_at, normal_rate_at
 
-    def __init__(self, Face face, ContactLaw law):
-        self.face, self.law = face, law
+
+cdef class ContactPorts(Block):
+    """What every contact block shares: its ports' offsets (:func:`contact_ports`), resolved
+    by the signals' names when it is bound."""
 
     def _bound(self, signals):
         self.tip_pos_at = self.offset("tip.pos")
@@ -291,6 +285,23 @@ cdef class ContactBlock(Block):
         self.tip_acc_at = self.offset("tip.acc")
         self.object_acc_at = self.offset("object.acc")
         self.normal_rate_at = self.offset("contact.normal_rate")
+
+
+cdef class ContactBlock(ContactPorts):
+    """One arm's contact: its tip against its face of the object (:class:`ffdock._grasp.Face`)
+    under its law (:class:`ffdock._grasp.ContactLaw`). Its states: what it dissipates, the
+    pad's anchor and the gripper's free compression (:attr:`ffdock.grasp.PadParams.
+    PAD_STATES`); its guards are its switch and ``normal - crush_limit``; its outputs the
+    law's :data:`ffdock.grasp.CONTACT_OUTPUTS`."""
+
+    PORTS = contact_ports(2)
+    cdef readonly Face face
+    cdef readonly ContactLaw law
+    cdef Geometry g                   # of the last evaluate(), which account() reads
+    cdef ContactTerms c
+
+    def __init__(self, Face face, ContactLaw law):
+        self.face, self.law = face, law
 
     cdef int evaluate(self, Evaluation ev) except -1:
         cdef double* sig = &ev.signals[0]
